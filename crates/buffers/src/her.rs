@@ -1,0 +1,153 @@
+use crate::BufferError;
+
+/// Where a relabelled goal comes from (HER, Andrychowicz et al.; SB3's `GoalSelectionStrategy`).
+///
+/// Indices refer to the `T + 1` achieved goals of a [`herd_core::Episode`]: `achieved_goal[0]`
+/// is the state before the first action, `achieved_goal[t + 1]` the state after action `t`.
+/// For a transition `t` (in `0..T`):
+///
+/// * `Future`: `achieved_goal[t']` with `t'` uniform in `t + 1 ..= T` (strictly after the
+///   transition's own start, the reference's `future_offset` convention; `t' = t + 1` is the
+///   goal the transition itself achieved).
+/// * `Final`: `achieved_goal[T]`, the last achieved goal of the episode.
+/// * `Episode`: `achieved_goal[t']` with `t'` uniform in `1 ..= T`.
+/// * `None`: the goal is never replaced.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum GoalStrategy {
+    #[default]
+    Future,
+    Final,
+    Episode,
+    None,
+}
+
+impl GoalStrategy {
+    /// Lower-case name, as configs spell it.
+    pub fn name(self) -> &'static str {
+        match self {
+            GoalStrategy::Future => "future",
+            GoalStrategy::Final => "final",
+            GoalStrategy::Episode => "episode",
+            GoalStrategy::None => "none",
+        }
+    }
+}
+
+/// Hindsight relabelling options, applied when a batch is sampled.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HerConfig {
+    /// Goal source of relabelled rows. Default `Future` (REFERENCE.md §2).
+    pub strategy: GoalStrategy,
+    /// Ratio of relabelled to original goals; relabel probability is
+    /// `future_p = 1 - 1 / (1 + replay_k)`. Default 4 (future_p = 0.8).
+    pub replay_k: f32,
+    /// Seed 002's option: relabel rows of an episode only if its achieved goal moved more than
+    /// this distance (goal units, Euclidean) away from its initial value at some step of the
+    /// episode. `None` (default): every episode is eligible.
+    pub relabel_only_if_object_moved: Option<f32>,
+}
+
+impl Default for HerConfig {
+    fn default() -> Self {
+        HerConfig {
+            strategy: GoalStrategy::Future,
+            replay_k: 4.0,
+            relabel_only_if_object_moved: None,
+        }
+    }
+}
+
+impl HerConfig {
+    /// No relabelling at all (plain experience replay).
+    pub fn none() -> Self {
+        HerConfig {
+            strategy: GoalStrategy::None,
+            replay_k: 0.0,
+            relabel_only_if_object_moved: None,
+        }
+    }
+
+    /// The reference's `future` strategy with the given `replay_k`.
+    pub fn future(replay_k: f32) -> Self {
+        HerConfig {
+            strategy: GoalStrategy::Future,
+            replay_k,
+            relabel_only_if_object_moved: None,
+        }
+    }
+
+    /// Probability that a sampled row gets a new goal: `1 - 1 / (1 + replay_k)`, 0 for
+    /// [`GoalStrategy::None`].
+    pub fn future_p(&self) -> f32 {
+        match self.strategy {
+            GoalStrategy::None => 0.0,
+            _ => 1.0 - 1.0 / (1.0 + self.replay_k),
+        }
+    }
+
+    /// Whether any row can be relabelled under this configuration.
+    pub fn relabels(&self) -> bool {
+        self.future_p() > 0.0
+    }
+
+    /// Checks `replay_k >= 0` and a finite, non-negative movement threshold.
+    pub fn validate(&self) -> Result<(), BufferError> {
+        if !(self.replay_k.is_finite() && self.replay_k >= 0.0) {
+            return Err(BufferError::InvalidConfig {
+                config: "HerConfig",
+                field: "replay_k",
+                value: self.replay_k,
+                expected: "a finite value >= 0",
+            });
+        }
+        if let Some(threshold) = self.relabel_only_if_object_moved
+            && !(threshold.is_finite() && threshold >= 0.0)
+        {
+            return Err(BufferError::InvalidConfig {
+                config: "HerConfig",
+                field: "relabel_only_if_object_moved",
+                value: threshold,
+                expected: "a finite distance >= 0",
+            });
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn future_p_follows_replay_k() {
+        assert_eq!(HerConfig::future(4.0).future_p(), 0.8);
+        assert_eq!(HerConfig::future(0.0).future_p(), 0.0);
+        assert_eq!(HerConfig::future(1.0).future_p(), 0.5);
+        assert_eq!(
+            HerConfig {
+                strategy: GoalStrategy::None,
+                ..HerConfig::future(4.0)
+            }
+            .future_p(),
+            0.0
+        );
+    }
+
+    #[test]
+    fn invalid_configs_are_refused() {
+        assert!(HerConfig::future(-1.0).validate().is_err());
+        assert!(HerConfig::future(f32::NAN).validate().is_err());
+        let moved = HerConfig {
+            relabel_only_if_object_moved: Some(-0.1),
+            ..HerConfig::default()
+        };
+        assert!(matches!(
+            moved.validate(),
+            Err(BufferError::InvalidConfig {
+                field: "relabel_only_if_object_moved",
+                ..
+            })
+        ));
+        HerConfig::default().validate().unwrap();
+    }
+}
