@@ -1,0 +1,43 @@
+//! Median IK solve time over a grid of tool-down targets in the Panda's tabletop workspace.
+//!
+//! `cargo run --release -p herd-kinematics --example ik_bench [-- <per_axis> <z_table> <x_min> <x_max> <y_half>]`
+//!
+//! The default box (arm base frame): x ∈ [0.35, 0.65], y ∈ [-0.2, 0.2],
+//! z ∈ [z_table + 0.02, z_table + 0.45] with z_table = 0; each target is solved from the ready
+//! pose, one thread.
+
+use std::path::Path;
+
+use herd_kinematics::bench::{grid_targets, ik_solve_time};
+use herd_kinematics::{Chain, IkSettings, IkSolver};
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let mut args = std::env::args().skip(1);
+    let per_axis: usize = args.next().map(|a| a.parse()).transpose()?.unwrap_or(10);
+    let z_table: f64 = args.next().map(|a| a.parse()).transpose()?.unwrap_or(0.0);
+    let x_min: f64 = args.next().map(|a| a.parse()).transpose()?.unwrap_or(0.35);
+    let x_max: f64 = args.next().map(|a| a.parse()).transpose()?.unwrap_or(0.65);
+    let y_half: f64 = args.next().map(|a| a.parse()).transpose()?.unwrap_or(0.2);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/robots/panda.urdf");
+    let chain = Chain::from_urdf_file(&path, "panda_link0", "panda_tcp")?;
+    let ready = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
+    let settings = IkSettings {
+        rest_posture: Some(ready.to_vec()),
+        ..IkSettings::default()
+    };
+    let mut solver = IkSolver::new(chain, settings);
+    let targets = grid_targets(
+        [x_min, -y_half, z_table + 0.02],
+        [x_max, y_half, z_table + 0.45],
+        per_axis,
+    );
+    let report = ik_solve_time(&mut solver, &ready, &targets)?;
+    println!(
+        "box x [{x_min}, {x_max}] y [-{y_half}, {y_half}] z [{}, {}], {} targets",
+        z_table + 0.02,
+        z_table + 0.45,
+        targets.len()
+    );
+    println!("{report:#?}");
+    Ok(())
+}

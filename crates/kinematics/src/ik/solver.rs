@@ -1,0 +1,356 @@
+//! The differential-IK solver: builds the QP from the chain's Jacobian and iterates it.
+
+use crate::chain::Chain;
+use crate::error::{KinematicsError, check_finite, check_len};
+use crate::ik::qp::BoxQp;
+use crate::ik::{IkSettings, IkSolution, IkTarget};
+use crate::pose::{Pose, cross, dot, mat_mul, mat_vec, norm, rotation_log, scale, sub, transpose};
+
+/// Steps whose largest joint increment is below this are taken as a stall (rad or m).
+const STALL_STEP: f64 = 1e-9;
+
+/// How far the tip is from the target, and the rows of the task it implies.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct TaskError {
+    /// `target - tip` position (m).
+    pub(crate) position: [f64; 3],
+    /// Rotation vector taking the tip orientation to the target orientation (rad), base frame.
+    pub(crate) rotation: [f64; 3],
+    /// Projector applied to the angular Jacobian rows: `I - z zᵀ` when only the tool axis is
+    /// constrained (rotation about it is free), identity for a full orientation target.
+    pub(crate) projector: [[f64; 3]; 3],
+    /// Whether the orientation rows are part of the task.
+    pub(crate) constrains_orientation: bool,
+    pub(crate) position_error: f64,
+    pub(crate) orientation_error: f64,
+}
+
+/// Differential IK for one [`Chain`], with a clarabel solver and work buffers reused across
+/// calls.
+///
+/// Each [`IkSolver::step`] solves, for the joint increment `dq` at posture `q`,
+///
+/// ```text
+/// min  w_p ‖J_p dq − e_p‖² + w_o ‖P J_w dq − e_w‖² + w_rest ‖q + dq − q_rest‖² + λ ‖dq‖²
+/// s.t. lower + margin ≤ q + dq ≤ upper − margin,   |dq| ≤ velocity · dt
+/// ```
+///
+/// with `e_p` the position error, `e_w` the rotation vector from the tip orientation to the
+/// target orientation, `P` the projector that frees the rotation about the tool axis when no
+/// yaw is asked for, and the weights of [`IkSettings`].
+pub struct IkSolver {
+    chain: Chain,
+    settings: IkSettings,
+    qp: Option<BoxQp>,
+    jacobian: Vec<[f64; 6]>,
+    rest: Vec<f64>,
+}
+
+impl IkSolver {
+    /// A solver for `chain`. The QP workspace is allocated here, once.
+    pub fn new(chain: Chain, settings: IkSettings) -> Self {
+        let dof = chain.dof();
+        IkSolver {
+            qp: None,
+            jacobian: vec![[0.0; 6]; dof],
+            rest: vec![0.0; dof],
+            chain,
+            settings,
+        }
+    }
+
+    /// The chain this solver works on.
+    pub fn chain(&self) -> &Chain {
+        &self.chain
+    }
+
+    /// The current settings.
+    pub fn settings(&self) -> &IkSettings {
+        &self.settings
+    }
+
+    /// Replaces the settings (takes effect on the next step).
+    pub fn set_settings(&mut self, settings: IkSettings) {
+        self.settings = settings;
+    }
+
+    /// One differential-IK QP step from `q` toward `target`: the joint increment `dq`
+    /// minimising `‖J_p dq − e_p‖² w_p + ‖J_w dq − e_w‖² w_o + w_rest ‖q + dq − q_rest‖² +
+    /// damping ‖dq‖²`, subject to `q + dq` within the position limits (with margin) and
+    /// `|dq| ≤ velocity · dt`. If `q` is already outside the limits by more than one step,
+    /// that joint moves back toward its range at full speed.
+    pub fn step(&mut self, q: &[f64], target: &IkTarget) -> Result<Vec<f64>, KinematicsError> {
+        self.check_inputs(q, target)?;
+        let error = self.linearise(q, target);
+        self.qp_step(q, &error)?;
+        Ok(self
+            .qp
+            .as_ref()
+            .map_or_else(Vec::new, |qp| qp.solution.clone()))
+    }
+
+    /// Iterates [`IkSolver::step`] from `q0` (first clamped into the limits with margin) until
+    /// both tolerances are met, the steps stall, or `max_iterations` steps were taken. Never
+    /// returns NaN: an unreachable target yields the best pose found (lowest weighted error),
+    /// with `converged = false`.
+    pub fn solve(&mut self, q0: &[f64], target: &IkTarget) -> Result<IkSolution, KinematicsError> {
+        self.check_inputs(q0, target)?;
+        let mut q = q0.to_vec();
+        for (value, (lower, upper)) in q.iter_mut().zip(self.margined_limits()) {
+            *value = value.clamp(lower, upper);
+        }
+        let score = |error: &TaskError, settings: &IkSettings| {
+            settings.position_weight * error.position_error.powi(2)
+                + settings.orientation_weight * error.orientation_error.powi(2)
+        };
+        let mut best_q = q.clone();
+        let mut best = self.task_error(&self.chain.forward(&q), target);
+        let mut best_score = score(&best, &self.settings);
+        let mut iterations = 0;
+        loop {
+            let error = self.linearise(&q, target);
+            let current_score = score(&error, &self.settings);
+            if current_score < best_score {
+                best_score = current_score;
+                best = error;
+                best_q.copy_from_slice(&q);
+            }
+            if self.within_tolerance(&error) {
+                return Ok(IkSolution {
+                    q,
+                    position_error: error.position_error,
+                    orientation_error: error.orientation_error,
+                    iterations,
+                    converged: true,
+                });
+            }
+            if iterations >= self.settings.max_iterations {
+                break;
+            }
+            self.qp_step(&q, &error)?;
+            iterations += 1;
+            let Some(qp) = self.qp.as_ref() else { break };
+            let mut largest = 0.0_f64;
+            for (value, increment) in q.iter_mut().zip(&qp.solution) {
+                *value += increment;
+                largest = largest.max(increment.abs());
+            }
+            if largest < STALL_STEP {
+                let error = self.task_error(&self.chain.forward(&q), target);
+                if score(&error, &self.settings) < best_score {
+                    best = error;
+                    best_q.copy_from_slice(&q);
+                }
+                break;
+            }
+        }
+        Ok(IkSolution {
+            converged: self.within_tolerance(&best),
+            q: best_q,
+            position_error: best.position_error,
+            orientation_error: best.orientation_error,
+            iterations,
+        })
+    }
+
+    fn within_tolerance(&self, error: &TaskError) -> bool {
+        error.position_error <= self.settings.position_tolerance
+            && error.orientation_error <= self.settings.orientation_tolerance
+    }
+
+    fn check_inputs(&mut self, q: &[f64], target: &IkTarget) -> Result<(), KinematicsError> {
+        let dof = self.chain.dof();
+        check_len("joint values q", dof, q.len())?;
+        check_finite("joint values q", q)?;
+        check_finite("IkTarget.position", &target.position)?;
+        if let Some(yaw) = target.yaw {
+            check_finite("IkTarget.yaw", &[yaw])?;
+        }
+        let settings = &self.settings;
+        for (field, value) in [
+            ("position_weight", settings.position_weight),
+            ("orientation_weight", settings.orientation_weight),
+            ("rest_weight", settings.rest_weight),
+            ("damping", settings.damping),
+            ("position_tolerance", settings.position_tolerance),
+            ("orientation_tolerance", settings.orientation_tolerance),
+            ("limit_margin", settings.limit_margin),
+        ] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(KinematicsError::InvalidSetting {
+                    field,
+                    reason: "must be finite and >= 0",
+                    value,
+                });
+            }
+        }
+        if !(settings.dt.is_finite() && settings.dt > 0.0) {
+            return Err(KinematicsError::InvalidSetting {
+                field: "dt",
+                reason: "must be finite and > 0",
+                value: settings.dt,
+            });
+        }
+        if settings.rest_weight + settings.damping <= 0.0 {
+            return Err(KinematicsError::InvalidSetting {
+                field: "damping",
+                reason: "damping + rest_weight must be > 0 so that the QP is strictly convex",
+                value: settings.damping,
+            });
+        }
+        match &settings.rest_posture {
+            Some(rest) => {
+                check_len("IkSettings.rest_posture", dof, rest.len())?;
+                check_finite("IkSettings.rest_posture", rest)?;
+                self.rest.copy_from_slice(rest);
+            }
+            None => {
+                for (rest, limit) in self.rest.iter_mut().zip(self.chain.limits()) {
+                    *rest = if limit.lower.is_finite() && limit.upper.is_finite() {
+                        0.5 * (limit.lower + limit.upper)
+                    } else {
+                        0.0
+                    };
+                }
+            }
+        }
+        if dof > 0 && self.qp.is_none() {
+            self.qp = Some(BoxQp::new(dof)?);
+        }
+        Ok(())
+    }
+
+    /// Position limits shrunk by the margin (a quarter of the range at most).
+    fn margined_limits(&self) -> impl Iterator<Item = (f64, f64)> + '_ {
+        let margin = self.settings.limit_margin;
+        self.chain.limits().iter().map(move |limit| {
+            let range = limit.upper - limit.lower;
+            let m = if range.is_finite() {
+                margin.min(0.25 * range)
+            } else {
+                margin
+            };
+            (limit.lower + m, limit.upper - m)
+        })
+    }
+
+    /// Evaluates the tip pose and Jacobian at `q` (into the work buffer) and the task error.
+    fn linearise(&mut self, q: &[f64], target: &IkTarget) -> TaskError {
+        let tip = self.chain.forward_and_jacobian_into(q, &mut self.jacobian);
+        self.task_error(&tip, target)
+    }
+
+    pub(crate) fn task_error(&self, tip: &Pose, target: &IkTarget) -> TaskError {
+        let position = sub(target.position, tip.translation);
+        let identity = Pose::IDENTITY.rotation;
+        let (rotation, projector, constrains_orientation) = if !target.tool_down {
+            ([0.0; 3], identity, false)
+        } else if let Some(yaw) = target.yaw {
+            let (s, c) = yaw.sin_cos();
+            // Columns: x = (c, s, 0), y = z × x = (s, -c, 0), z = (0, 0, -1).
+            let desired = [[c, s, 0.0], [s, -c, 0.0], [0.0, 0.0, -1.0]];
+            let difference = mat_mul(&desired, &transpose(&tip.rotation));
+            (rotation_log(&difference), identity, true)
+        } else {
+            let z = tip.axis(2);
+            let down = [0.0, 0.0, -1.0];
+            let axis = cross(z, down);
+            let sine = norm(axis);
+            let angle = sine.atan2(dot(z, down));
+            let rotation = if sine > 1e-12 {
+                scale(axis, angle / sine)
+            } else if angle < 1.0 {
+                [0.0; 3]
+            } else {
+                // Pointing straight up: turn about the tip x axis.
+                scale(tip.axis(0), angle)
+            };
+            let mut projector = identity;
+            for (i, row) in projector.iter_mut().enumerate() {
+                for (j, value) in row.iter_mut().enumerate() {
+                    *value -= z[i] * z[j];
+                }
+            }
+            (rotation, projector, true)
+        };
+        TaskError {
+            position,
+            rotation,
+            projector,
+            constrains_orientation,
+            position_error: norm(position),
+            orientation_error: if constrains_orientation {
+                norm(rotation)
+            } else {
+                0.0
+            },
+        }
+    }
+
+    /// Builds the QP at `q` from the Jacobian in the work buffer and solves it.
+    fn qp_step(&mut self, q: &[f64], error: &TaskError) -> Result<(), KinematicsError> {
+        let bounds: Vec<(f64, f64)> = self.margined_limits().collect();
+        let Some(qp) = self.qp.as_mut() else {
+            return Ok(());
+        };
+        let settings = &self.settings;
+        let n = q.len();
+        let w_p = settings.position_weight;
+        let w_o = if error.constrains_orientation {
+            settings.orientation_weight
+        } else {
+            0.0
+        };
+        let angular: Vec<[f64; 3]> = self
+            .jacobian
+            .iter()
+            .map(|column| mat_vec(&error.projector, [column[3], column[4], column[5]]))
+            .collect();
+        for i in 0..n {
+            let linear_i = [
+                self.jacobian[i][0],
+                self.jacobian[i][1],
+                self.jacobian[i][2],
+            ];
+            for j in i..n {
+                let linear_j = [
+                    self.jacobian[j][0],
+                    self.jacobian[j][1],
+                    self.jacobian[j][2],
+                ];
+                let mut value = w_p * dot(linear_i, linear_j) + w_o * dot(angular[i], angular[j]);
+                if i == j {
+                    value += settings.rest_weight + settings.damping;
+                }
+                qp.hessian[i * n + j] = value;
+                qp.hessian[j * n + i] = value;
+            }
+            qp.gradient[i] = w_p * dot(linear_i, error.position)
+                + w_o * dot(angular[i], error.rotation)
+                - settings.rest_weight * (q[i] - self.rest[i]);
+            let velocity_bound = self.chain.limits()[i].velocity * settings.dt;
+            let (lower, upper) = bounds[i];
+            let mut low = (lower - q[i]).max(-velocity_bound);
+            let mut high = (upper - q[i]).min(velocity_bound);
+            if low > high {
+                // Outside the range by more than one step: head back at full speed.
+                let towards = if q[i] > upper {
+                    -velocity_bound
+                } else {
+                    velocity_bound
+                };
+                low = towards - 1e-6;
+                high = towards + 1e-6;
+            }
+            qp.lower[i] = low;
+            qp.upper[i] = high;
+        }
+        qp.solve()
+    }
+
+    /// The last QP (Hessian row-major, gradient, bounds, solution), for optimality checks.
+    #[cfg(test)]
+    pub(crate) fn last_qp(&self) -> Option<&BoxQp> {
+        self.qp.as_ref()
+    }
+}

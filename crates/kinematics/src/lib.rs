@@ -1,0 +1,36 @@
+//! # herd-kinematics — forward kinematics and QP differential IK of a serial URDF chain
+//!
+//! This crate owns the arm's geometry as the controller sees it:
+//!
+//! * [`Chain`] — the serial chain from a base link to a tip link of a URDF (read with
+//!   `urdf-rs`): movable joints (revolute, continuous, prismatic) with their [`JointLimit`]s,
+//!   fixed joints folded into the link transforms. [`Chain::forward`] gives the tip [`Pose`],
+//!   [`Chain::link_poses`] every link frame, [`Chain::jacobian`] the geometric Jacobian.
+//! * [`IkSolver`] — differential inverse kinematics posed as a small QP and solved with
+//!   clarabel: track a tip position ([`IkTarget`]) while keeping the tool pointing down
+//!   (optionally at a given yaw), regularised toward a rest posture, with joint position limits
+//!   (minus a margin) and velocity limits (times a step time) as hard box constraints.
+//!   [`IkSolver::step`] returns one joint increment, [`IkSolver::solve`] iterates to an
+//!   [`IkSolution`]. Options live in [`IkSettings`].
+//! * [`bench`] — the IK timing used by `cargo xtask bench`.
+//!
+//! It depends on no other herd crate (not even `herd-core`), and on no linear-algebra crate:
+//! the maths are small fixed-size f64 loops. Errors are [`KinematicsError`]s naming the file
+//! and the URDF element.
+//!
+//! Limitations: serial chains only (every link has at most one parent joint; mimic joints are
+//! not modelled, only checked to name an existing joint); no collision avoidance (self- or
+//! environment) in the IK; the solution is local (differential IK from the start posture), so
+//! a target reachable only through another posture branch may be reported as not converged.
+
+mod chain;
+mod error;
+mod ik;
+mod pose;
+
+pub mod bench;
+
+pub use chain::{Chain, JointLimit};
+pub use error::KinematicsError;
+pub use ik::{IkSettings, IkSolution, IkSolver, IkTarget};
+pub use pose::Pose;
