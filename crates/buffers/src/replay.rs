@@ -40,6 +40,9 @@ pub struct ReplayBuffer {
     goal_dim: usize,
     action_dim: usize,
     episodes: VecDeque<StoredEpisode>,
+    /// `start` of each stored episode again, as a compact array for the binary search of
+    /// `sample` (it stays in cache where the episode headers would not).
+    starts: VecDeque<u64>,
     len_transitions: usize,
     /// Transitions ever stored; the global index of the next stored transition.
     next_start: u64,
@@ -65,6 +68,7 @@ impl Clone for ReplayBuffer {
             goal_dim: self.goal_dim,
             action_dim: self.action_dim,
             episodes: self.episodes.clone(),
+            starts: self.starts.clone(),
             len_transitions: self.len_transitions,
             next_start: self.next_start,
             scratch: Mutex::new(Vec::new()),
@@ -118,6 +122,7 @@ impl ReplayBuffer {
             goal_dim,
             action_dim,
             episodes: VecDeque::new(),
+            starts: VecDeque::new(),
             len_transitions: 0,
             next_start: 0,
             scratch: Mutex::new(Vec::new()),
@@ -164,6 +169,7 @@ impl ReplayBuffer {
     /// Removes every episode.
     pub fn clear(&mut self) {
         self.episodes.clear();
+        self.starts.clear();
         self.len_transitions = 0;
     }
 
@@ -176,6 +182,7 @@ impl ReplayBuffer {
             let Some(oldest) = self.episodes.pop_front() else {
                 break;
             };
+            self.starts.pop_front();
             self.len_transitions -= oldest.episode.len();
         }
         let achieved_goal_travel = achieved_goal_travel(&episode);
@@ -184,6 +191,7 @@ impl ReplayBuffer {
             start: self.next_start,
             achieved_goal_travel,
         });
+        self.starts.push_back(self.next_start);
         self.next_start += length as u64;
         self.len_transitions += length;
         Ok(())
@@ -286,10 +294,7 @@ impl ReplayBuffer {
         for _ in 0..rows {
             // 1. A transition uniform over all stored transitions.
             let global = front_start + rng.random_range(0..self.len_transitions as u64);
-            let index = self
-                .episodes
-                .partition_point(|stored| stored.start <= global)
-                - 1;
+            let index = self.starts.partition_point(|&start| start <= global) - 1;
             let stored = &self.episodes[index];
             let episode = &stored.episode;
             let t = (global - stored.start) as usize;
