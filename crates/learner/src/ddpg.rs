@@ -1,0 +1,956 @@
+//! DDPG as the HER reference implements it (REFERENCE.md §2), with the options of the papers
+//! herd reproduces: TD3 (twin critics, target smoothing, delayed actor), Nair et al.'s
+//! behaviour-cloning loss and Q-filter, and Zuo et al.'s supervised margin loss on the critic.
+//!
+//! One update, top to bottom ([`Ddpg::update`]):
+//! 1. normalise `[observation, desired_goal]` and `[next_observation, desired_goal]`;
+//! 2. target `y = r + γ (1 − terminated) Q'(s', π'(s'))`, clipped to `target_clip`;
+//! 3. critic loss `mean (Q(s, a) − y)²` (+ `λ · J_sup` on demo rows, Zuo et al.);
+//! 4. actor loss `λ1 (−mean Q(s, π(s)) + action_l2 · mean (π / max_u)²) + λ2 · L_BC`;
+//! 5. Adam on both, with both gradients computed from the same (pre-update) parameters, as
+//!    the reference computes them in one graph evaluation.
+//!
+//! The target networks move only when the caller runs [`Ddpg::update_target`] (once per
+//! cycle in the reference loop).
+
+use faer::Par;
+use herd_core::Batch;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+
+use crate::mlp::InputGrad;
+use crate::tensors::{self, TensorMap};
+use crate::{Adam, LearnerError, Mlp, MlpCache, Normalizer, OutputActivation};
+
+/// Input normalisation settings (reference values in brackets).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NormSettings {
+    /// Std floor [0.01].
+    pub norm_eps: f32,
+    /// Clip after normalising [5].
+    pub norm_clip: f32,
+    /// Clip of raw inputs [200].
+    pub clip_raw: f32,
+    /// Normalise at all [true]; false only clips raw inputs.
+    pub enabled: bool,
+}
+
+impl Default for NormSettings {
+    fn default() -> Self {
+        NormSettings {
+            norm_eps: 0.01,
+            norm_clip: 5.0,
+            clip_raw: 200.0,
+            enabled: true,
+        }
+    }
+}
+
+/// TD3 (Fujimoto et al.): twin critics, target policy smoothing, delayed actor updates.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Td3Options {
+    /// Std of the target smoothing noise, as a fraction of `max_u` [0.2].
+    pub policy_noise: f32,
+    /// Clip of the smoothing noise, as a fraction of `max_u` [0.5].
+    pub noise_clip: f32,
+    /// The actor is updated every `policy_delay` critic updates [2].
+    pub policy_delay: u32,
+}
+
+impl Default for Td3Options {
+    fn default() -> Self {
+        Td3Options {
+            policy_noise: 0.2,
+            noise_clip: 0.5,
+            policy_delay: 2,
+        }
+    }
+}
+
+/// Nair et al.'s behaviour-cloning loss on demo rows.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BehaviourCloning {
+    /// Weight of the RL actor loss [0.001].
+    pub lambda1: f32,
+    /// Weight of `L_BC = Σ ||π(s_i) − a_i||²` over demo rows [0.0078 ≈ 1/N_D].
+    pub lambda2: f32,
+    /// Keep a demo row only where `Q(s_i, a_i) > Q(s_i, π(s_i))`.
+    pub q_filter: bool,
+}
+
+/// Zuo et al.'s supervised critic loss on demo rows:
+/// `J_sup = mean (Q_sup − Q(s_E, a_E))²`, `Q_sup = H(a_E, μ(s_E)) + Q(s_E, μ(s_E))`, with
+/// `H = 0` when `||μ(s_E) − a_E|| < epsilon` and `margin` otherwise. `Q_sup` is a fixed
+/// target (no gradient flows through it), like the TD target.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SupervisedCritic {
+    /// Distance (in action units) below which the actor agrees with the demonstrator.
+    pub epsilon: f32,
+    /// Margin `H` added when it does not.
+    pub margin: f32,
+    /// Weight `λ` of `J_sup` in the critic loss.
+    pub lambda: f32,
+}
+
+/// Settings of a DDPG learner.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DdpgConfig {
+    pub observation_dim: usize,
+    pub goal_dim: usize,
+    pub action_dim: usize,
+    /// Hidden layer widths [256, 256, 256].
+    pub hidden: Vec<usize>,
+    pub actor_lr: f32,
+    pub critic_lr: f32,
+    /// Discount [1 − 1/T].
+    pub gamma: f32,
+    /// Target update `θ' ← polyak θ' + (1 − polyak) θ` [0.95].
+    pub polyak: f32,
+    /// Weight of `mean (π / max_u)²` in the actor loss [1.0].
+    pub action_l2: f32,
+    /// Clip of the critic target, `[−1/(1−γ), 0]` for the sparse goal tasks; `None` for none.
+    pub target_clip: Option<(f32, f32)>,
+    /// Action bound.
+    pub max_u: f32,
+    pub norm: NormSettings,
+    pub td3: Option<Td3Options>,
+    pub behaviour_cloning: Option<BehaviourCloning>,
+    pub supervised_critic: Option<SupervisedCritic>,
+    /// Largest batch the preallocated workspace holds.
+    pub batch_capacity: usize,
+    /// Threads of the matrix products (1 = sequential).
+    pub threads: usize,
+    /// Seed of the initial weights and of the TD3 smoothing noise.
+    pub seed: u64,
+}
+
+impl DdpgConfig {
+    /// Reference hyperparameters for the given dimensions and episode length.
+    pub fn reference(
+        observation_dim: usize,
+        goal_dim: usize,
+        action_dim: usize,
+        episode_steps: usize,
+    ) -> Self {
+        let gamma = 1.0 - 1.0 / episode_steps as f32;
+        DdpgConfig {
+            observation_dim,
+            goal_dim,
+            action_dim,
+            hidden: vec![256, 256, 256],
+            actor_lr: 1e-3,
+            critic_lr: 1e-3,
+            gamma,
+            polyak: 0.95,
+            action_l2: 1.0,
+            target_clip: Some((-1.0 / (1.0 - gamma), 0.0)),
+            max_u: 1.0,
+            norm: NormSettings::default(),
+            td3: None,
+            behaviour_cloning: None,
+            supervised_critic: None,
+            batch_capacity: 256,
+            threads: 1,
+            seed: 0,
+        }
+    }
+
+    fn validate(&self) -> Result<(), LearnerError> {
+        let bad = |field, reason: &str| {
+            Err(LearnerError::InvalidConfig {
+                field,
+                reason: reason.to_string(),
+            })
+        };
+        if !(0.0..1.0).contains(&self.gamma) {
+            return bad("gamma", "must be in [0, 1)");
+        }
+        if !(0.0..=1.0).contains(&self.polyak) {
+            return bad("polyak", "must be in [0, 1]");
+        }
+        if self.max_u.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+            return bad("max_u", "must be positive");
+        }
+        if self.hidden.is_empty() || self.hidden.contains(&0) {
+            return bad("hidden", "needs at least one layer, all widths positive");
+        }
+        if self.batch_capacity == 0 {
+            return bad("batch_capacity", "must be positive");
+        }
+        if self.threads == 0 {
+            return bad("threads", "must be at least 1");
+        }
+        if self.action_dim == 0 || self.observation_dim == 0 {
+            return bad(
+                "action_dim",
+                "observation and action dimensions must be positive",
+            );
+        }
+        Ok(())
+    }
+}
+
+/// Figures of one update, for the logs.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct UpdateStats {
+    pub critic_loss: f32,
+    /// `None` when TD3 delayed the actor this step.
+    pub actor_loss: Option<f32>,
+    /// `L_BC` over accepted demo rows (0 without demo rows).
+    pub bc_loss: f32,
+    /// Fraction of demo rows the Q-filter kept (`None` without demo rows or Q-filter).
+    pub q_filter_accept: Option<f32>,
+    /// `J_sup` (0 when inactive).
+    pub supervised_loss: f32,
+    /// Mean `Q(s, a)` over the batch.
+    pub mean_q: f32,
+}
+
+/// One critic (`Q(s, a)`) with its target and its caches.
+#[derive(Debug, Clone)]
+struct Critic {
+    net: Mlp,
+    target: Mlp,
+    adam: Adam,
+    grad: Vec<f32>,
+    /// Forward on `[s, a]` (critic loss).
+    cache_sa: MlpCache,
+    /// Forward on `[s', π'(s')]` (target).
+    cache_target: MlpCache,
+}
+
+/// Preallocated buffers of the update, sized for `batch_capacity` rows.
+#[derive(Debug, Clone)]
+struct Workspace {
+    /// `[norm(o), norm(g), a / max_u]`, column-major; its first columns are the actor input.
+    x_sa: Vec<f32>,
+    /// `[norm(o), norm(g), π(s) / max_u]`.
+    x_spi: Vec<f32>,
+    /// `[norm(o'), norm(g), π'(s') / max_u]`.
+    x_next: Vec<f32>,
+    target_q: Vec<f32>,
+    d_q: Vec<f32>,
+    d_pi: Vec<f32>,
+    dq_da: Vec<f32>,
+    actor_cache: MlpCache,
+    actor_target_cache: MlpCache,
+    /// Critic forward on `[s, π(s)]` (actor loss).
+    critic_pi_cache: MlpCache,
+    actor_grad: Vec<f32>,
+    /// Q(s, π(s)) per row (actor loss, Q-filter, Zuo's Q_sup).
+    q_pi: Vec<f32>,
+    /// Q(s, a) per row of the first critic (Q-filter).
+    q_sa: Vec<f32>,
+}
+
+/// A DDPG (or TD3) learner with its networks, optimisers, normalisers and workspace.
+#[derive(Debug, Clone)]
+pub struct Ddpg {
+    config: DdpgConfig,
+    actor: Mlp,
+    actor_target: Mlp,
+    actor_adam: Adam,
+    critics: Vec<Critic>,
+    obs_norm: Normalizer,
+    goal_norm: Normalizer,
+    ws: Workspace,
+    act_ws: ActWorkspace,
+    rng: ChaCha8Rng,
+    updates: u64,
+    par: Par,
+}
+
+#[derive(Debug, Clone)]
+struct ActWorkspace {
+    x: Vec<f32>,
+    actor_cache: MlpCache,
+    critic_cache: MlpCache,
+    capacity: usize,
+}
+
+impl Ddpg {
+    pub fn new(config: DdpgConfig) -> Result<Self, LearnerError> {
+        config.validate()?;
+        let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
+        let input = config.observation_dim + config.goal_dim;
+        let mut actor_sizes = vec![input];
+        actor_sizes.extend(&config.hidden);
+        actor_sizes.push(config.action_dim);
+        let mut critic_sizes = vec![input + config.action_dim];
+        critic_sizes.extend(&config.hidden);
+        critic_sizes.push(1);
+        let actor = Mlp::new(
+            &actor_sizes,
+            OutputActivation::Tanh {
+                scale: config.max_u,
+            },
+            &mut rng,
+        );
+        let cap = config.batch_capacity;
+        let n_critics = if config.td3.is_some() { 2 } else { 1 };
+        let critics = (0..n_critics)
+            .map(|_| {
+                let net = Mlp::new(&critic_sizes, OutputActivation::Linear, &mut rng);
+                Critic {
+                    target: net.clone(),
+                    adam: Adam::new(net.n_params(), config.critic_lr),
+                    grad: vec![0.0; net.n_params()],
+                    cache_sa: net.cache(cap),
+                    cache_target: net.cache(cap),
+                    net,
+                }
+            })
+            .collect::<Vec<_>>();
+        let critic_width = input + config.action_dim;
+        let ws = Workspace {
+            x_sa: vec![0.0; cap * critic_width],
+            x_spi: vec![0.0; cap * critic_width],
+            x_next: vec![0.0; cap * critic_width],
+            target_q: vec![0.0; cap],
+            d_q: vec![0.0; cap],
+            d_pi: vec![0.0; cap * config.action_dim],
+            dq_da: vec![0.0; cap * config.action_dim],
+            actor_cache: actor.cache(cap),
+            actor_target_cache: actor.cache(cap),
+            critic_pi_cache: critics[0].net.cache(cap),
+            actor_grad: vec![0.0; actor.n_params()],
+            q_pi: vec![0.0; cap],
+            q_sa: vec![0.0; cap],
+        };
+        let act_cap = 16;
+        let act_ws = ActWorkspace {
+            x: vec![0.0; act_cap * critic_width],
+            actor_cache: actor.cache(act_cap),
+            critic_cache: critics[0].net.cache(act_cap),
+            capacity: act_cap,
+        };
+        let n = config.norm;
+        let par = if config.threads > 1 {
+            Par::rayon(config.threads)
+        } else {
+            Par::Seq
+        };
+        Ok(Ddpg {
+            actor_target: actor.clone(),
+            actor_adam: Adam::new(actor.n_params(), config.actor_lr),
+            actor,
+            critics,
+            obs_norm: Normalizer::new(
+                config.observation_dim,
+                n.norm_eps,
+                n.norm_clip,
+                n.clip_raw,
+                n.enabled,
+            ),
+            goal_norm: Normalizer::new(
+                config.goal_dim,
+                n.norm_eps,
+                n.norm_clip,
+                n.clip_raw,
+                n.enabled,
+            ),
+            ws,
+            act_ws,
+            rng,
+            updates: 0,
+            par,
+            config,
+        })
+    }
+
+    pub fn config(&self) -> &DdpgConfig {
+        &self.config
+    }
+    pub fn actor(&self) -> &Mlp {
+        &self.actor
+    }
+    pub fn critic(&self) -> &Mlp {
+        &self.critics[0].net
+    }
+    pub fn updates(&self) -> u64 {
+        self.updates
+    }
+    pub fn obs_normalizer_mut(&mut self) -> &mut Normalizer {
+        &mut self.obs_norm
+    }
+    pub fn goal_normalizer_mut(&mut self) -> &mut Normalizer {
+        &mut self.goal_norm
+    }
+    pub fn obs_normalizer(&self) -> &Normalizer {
+        &self.obs_norm
+    }
+    pub fn goal_normalizer(&self) -> &Normalizer {
+        &self.goal_norm
+    }
+
+    /// Floating-point operations of one update on `rows` rows (for the benchmark's GFLOP/s).
+    pub fn flops_per_update(&self, rows: usize) -> f64 {
+        let a = self.actor.macs_per_row() as f64;
+        let c = self.critics[0].net.macs_per_row() as f64;
+        let k = self.critics.len() as f64;
+        // Target: actor' + k critic'. Critic loss: k × (forward + backward ≈ 2 forward).
+        // Actor loss: actor forward, critic forward, critic input-gradient backward (≈ 1 forward),
+        // actor backward (≈ 2 forwards). 2 flops per multiply-accumulate.
+        2.0 * rows as f64 * (a + k * c + k * 3.0 * c + a + c + c + 2.0 * a)
+    }
+
+    fn check_batch(&self, batch: &Batch) -> Result<usize, LearnerError> {
+        let c = &self.config;
+        let rows = batch.len();
+        if rows > c.batch_capacity {
+            return Err(LearnerError::BatchTooLarge {
+                rows,
+                capacity: c.batch_capacity,
+            });
+        }
+        let dims = [
+            (
+                "batch observation_dim",
+                c.observation_dim,
+                batch.observation_dim,
+            ),
+            ("batch goal_dim", c.goal_dim, batch.goal_dim),
+            ("batch action_dim", c.action_dim, batch.action_dim),
+        ];
+        for (what, expected, found) in dims {
+            if expected != found {
+                return Err(LearnerError::Dimension {
+                    what,
+                    expected,
+                    found,
+                });
+            }
+        }
+        Ok(rows)
+    }
+
+    /// Computes both losses and their gradients (left in the critics' and the workspace's
+    /// gradient buffers) without changing any parameter.
+    fn losses_and_gradients(
+        &mut self,
+        batch: &Batch,
+        supervised_active: bool,
+    ) -> Result<(UpdateStats, bool), LearnerError> {
+        let rows = self.check_batch(batch)?;
+        let Ddpg {
+            config: c,
+            actor,
+            actor_target,
+            critics,
+            obs_norm,
+            goal_norm,
+            ws,
+            rng,
+            updates,
+            par,
+            ..
+        } = self;
+        let par = *par;
+        let input = c.observation_dim + c.goal_dim;
+        let act = c.action_dim;
+        let width = input + act;
+
+        // 1. Inputs. The actor reads the first `input` columns of x_sa.
+        normalise_inputs(
+            obs_norm,
+            goal_norm,
+            &batch.observations,
+            &batch.desired_goals,
+            rows,
+            &mut ws.x_sa[..rows * width],
+        );
+        normalise_inputs(
+            obs_norm,
+            goal_norm,
+            &batch.next_observations,
+            &batch.desired_goals,
+            rows,
+            &mut ws.x_next[..rows * width],
+        );
+        for r in 0..rows {
+            for k in 0..act {
+                ws.x_sa[(input + k) * rows + r] = batch.actions[r * act + k] / c.max_u;
+            }
+        }
+        ws.x_spi[..rows * input].copy_from_slice(&ws.x_sa[..rows * input]);
+
+        // 2. Target y = r + γ (1 − terminated) Q'(s', π'(s')): truncation keeps bootstrapping.
+        let pi_next = actor_target.forward(
+            &ws.x_next[..rows * input],
+            rows,
+            &mut ws.actor_target_cache,
+            par,
+        );
+        for k in 0..act {
+            for r in 0..rows {
+                let mut a = pi_next[k * rows + r];
+                if let Some(td3) = c.td3 {
+                    // Target policy smoothing: clipped Gaussian noise, then clip to the bounds.
+                    let n: f32 = StandardNormal.sample(rng);
+                    let noise =
+                        (n * td3.policy_noise).clamp(-td3.noise_clip, td3.noise_clip) * c.max_u;
+                    a = (a + noise).clamp(-c.max_u, c.max_u);
+                }
+                ws.x_next[(input + k) * rows + r] = a / c.max_u;
+            }
+        }
+        for (i, critic) in critics.iter_mut().enumerate() {
+            let q_next = critic.target.forward(
+                &ws.x_next[..rows * width],
+                rows,
+                &mut critic.cache_target,
+                par,
+            );
+            for r in 0..rows {
+                // TD3 takes the smaller of the twin targets.
+                ws.target_q[r] = if i == 0 {
+                    q_next[r]
+                } else {
+                    ws.target_q[r].min(q_next[r])
+                };
+            }
+        }
+        for r in 0..rows {
+            let mut y = batch.rewards[r] + c.gamma * (1.0 - batch.terminated[r]) * ws.target_q[r];
+            if let Some((lo, hi)) = c.target_clip {
+                // The reference clips the target to the range of attainable returns.
+                y = y.clamp(lo, hi);
+            }
+            ws.target_q[r] = y;
+        }
+
+        // Q(s, π(s)) with the current actor and first critic: needed by the actor loss, the
+        // Q-filter and Zuo's Q_sup.
+        let pi = actor.forward(&ws.x_sa[..rows * input], rows, &mut ws.actor_cache, par);
+        for k in 0..act {
+            for r in 0..rows {
+                ws.x_spi[(input + k) * rows + r] = pi[k * rows + r] / c.max_u;
+            }
+        }
+        let q_pi = critics[0].net.forward(
+            &ws.x_spi[..rows * width],
+            rows,
+            &mut ws.critic_pi_cache,
+            par,
+        );
+        ws.q_pi[..rows].copy_from_slice(q_pi);
+
+        // 3. Critic loss(es).
+        let supervised = if supervised_active {
+            c.supervised_critic
+        } else {
+            None
+        };
+        let mut stats = UpdateStats::default();
+        for (i, critic) in critics.iter_mut().enumerate() {
+            let q = critic
+                .net
+                .forward(&ws.x_sa[..rows * width], rows, &mut critic.cache_sa, par);
+            let (loss, sup) = critic_loss(
+                q,
+                &ws.target_q[..rows],
+                supervised.map(|s| SupervisedTerms {
+                    settings: s,
+                    is_demo: &batch.is_demo,
+                    q_pi: &ws.q_pi[..rows],
+                    pi: actor.output(&ws.actor_cache),
+                    actions: &batch.actions,
+                    action_dim: act,
+                }),
+                &mut ws.d_q[..rows],
+            );
+            if i == 0 {
+                stats.mean_q = q.iter().sum::<f32>() / rows as f32;
+                stats.supervised_loss = sup;
+                ws.q_sa[..rows].copy_from_slice(q);
+            }
+            stats.critic_loss += loss;
+            critic.net.backward(
+                &ws.x_sa[..rows * width],
+                &mut critic.cache_sa,
+                &ws.d_q[..rows],
+                Some(&mut critic.grad),
+                None,
+                par,
+            );
+        }
+
+        // 4. Actor loss (TD3 delays it).
+        let actor_due = match c.td3 {
+            Some(td3) => *updates % td3.policy_delay.max(1) as u64 == 0,
+            None => true,
+        };
+        if actor_due {
+            let (lambda1, lambda2, q_filter) = match c.behaviour_cloning {
+                Some(bc) => (bc.lambda1, bc.lambda2, bc.q_filter),
+                None => (1.0, 0.0, false),
+            };
+            // dL/dQ(s, π(s)) = −λ1 / rows; back through the critic to its action inputs only.
+            ws.d_q[..rows].fill(-lambda1 / rows as f32);
+            critics[0].net.backward(
+                &ws.x_spi[..rows * width],
+                &mut ws.critic_pi_cache,
+                &ws.d_q[..rows],
+                None,
+                Some(InputGrad {
+                    first_col: input,
+                    out: &mut ws.dq_da[..rows * act],
+                }),
+                par,
+            );
+            let terms = ActorTerms {
+                lambda1,
+                lambda2,
+                action_l2: c.action_l2,
+                max_u: c.max_u,
+                q_filter,
+                is_demo: &batch.is_demo,
+                q_sa: &ws.q_sa[..rows],
+                q_pi: &ws.q_pi[..rows],
+                actions: &batch.actions,
+            };
+            let pi = actor.output(&ws.actor_cache);
+            let out = actor_loss_output_grad(
+                pi,
+                &ws.dq_da[..rows * act],
+                &terms,
+                &mut ws.d_pi[..rows * act],
+            );
+            stats.actor_loss = Some(out.loss);
+            stats.bc_loss = out.bc_loss;
+            stats.q_filter_accept = out.q_filter_accept;
+            actor.backward(
+                &ws.x_sa[..rows * input],
+                &mut ws.actor_cache,
+                &ws.d_pi[..rows * act],
+                Some(&mut ws.actor_grad),
+                None,
+                par,
+            );
+        }
+        Ok((stats, actor_due))
+    }
+
+    /// Computes the losses and gradients of an update without applying them (diagnostics and
+    /// gradient checks); [`Ddpg::critic_gradient`] and [`Ddpg::actor_gradient`] read them.
+    pub fn compute_gradients(
+        &mut self,
+        batch: &Batch,
+        supervised_active: bool,
+    ) -> Result<UpdateStats, LearnerError> {
+        self.losses_and_gradients(batch, supervised_active)
+            .map(|(stats, _)| stats)
+    }
+
+    /// Gradient of the last computed critic loss w.r.t. the first critic's parameters.
+    pub fn critic_gradient(&self) -> &[f32] {
+        &self.critics[0].grad
+    }
+
+    /// Gradient of the last computed actor loss w.r.t. the actor's parameters.
+    pub fn actor_gradient(&self) -> &[f32] {
+        &self.ws.actor_grad
+    }
+
+    /// Mutable actor (tests and checkpoint surgery).
+    pub fn actor_mut(&mut self) -> &mut Mlp {
+        &mut self.actor
+    }
+
+    /// Mutable first critic (tests and checkpoint surgery).
+    pub fn critic_mut(&mut self) -> &mut Mlp {
+        &mut self.critics[0].net
+    }
+
+    /// One gradient step on `batch`. `supervised_active` switches Zuo et al.'s critic loss on
+    /// (the caller turns it off after the first `xi` episodes). On a non-finite loss or
+    /// gradient nothing changes and an error is returned.
+    pub fn update(
+        &mut self,
+        batch: &Batch,
+        supervised_active: bool,
+    ) -> Result<UpdateStats, LearnerError> {
+        let (stats, actor_due) = self.losses_and_gradients(batch, supervised_active)?;
+        let update = self.updates;
+        let finite = |what, ok: bool| {
+            if ok {
+                Ok(())
+            } else {
+                Err(LearnerError::NonFinite { what, update })
+            }
+        };
+        finite("critic loss", stats.critic_loss.is_finite())?;
+        for critic in &self.critics {
+            finite("critic gradient", all_finite(&critic.grad))?;
+        }
+        if actor_due {
+            finite("actor loss", stats.actor_loss.is_some_and(f32::is_finite))?;
+            finite("actor gradient", all_finite(&self.ws.actor_grad))?;
+        }
+        for critic in &mut self.critics {
+            critic.adam.step(critic.net.params_mut(), &critic.grad);
+        }
+        if actor_due {
+            self.actor_adam
+                .step(self.actor.params_mut(), &self.ws.actor_grad);
+        }
+        self.updates += 1;
+        Ok(stats)
+    }
+
+    /// Moves the target networks toward the main ones by `polyak`.
+    pub fn update_target(&mut self) {
+        let polyak = self.config.polyak;
+        self.actor_target.polyak_from(&self.actor, polyak);
+        for critic in &mut self.critics {
+            critic.target.polyak_from(&critic.net, polyak);
+        }
+    }
+
+    /// Deterministic actions for `rows` rows (row-major observations and goals); writes
+    /// row-major actions to `actions` and, if given, `Q(s, π(s))` per row to `q_values`.
+    pub fn act(
+        &mut self,
+        observations: &[f32],
+        goals: &[f32],
+        rows: usize,
+        actions: &mut [f32],
+        q_values: Option<&mut [f32]>,
+    ) {
+        let c = &self.config;
+        let input = c.observation_dim + c.goal_dim;
+        let width = input + c.action_dim;
+        if rows > self.act_ws.capacity {
+            self.act_ws = ActWorkspace {
+                x: vec![0.0; rows * width],
+                actor_cache: self.actor.cache(rows),
+                critic_cache: self.critics[0].net.cache(rows),
+                capacity: rows,
+            };
+        }
+        let mut x = std::mem::take(&mut self.act_ws.x);
+        normalise_inputs(
+            &self.obs_norm,
+            &self.goal_norm,
+            observations,
+            goals,
+            rows,
+            &mut x[..rows * input],
+        );
+        let pi = self.actor.forward(
+            &x[..rows * input],
+            rows,
+            &mut self.act_ws.actor_cache,
+            Par::Seq,
+        );
+        let act = c.action_dim;
+        for r in 0..rows {
+            for k in 0..act {
+                actions[r * act + k] = pi[k * rows + r];
+            }
+        }
+        if let Some(q_out) = q_values {
+            for k in 0..act {
+                for r in 0..rows {
+                    x[(input + k) * rows + r] = pi[k * rows + r] / c.max_u;
+                }
+            }
+            let q = self.critics[0].net.forward(
+                &x[..rows * width],
+                rows,
+                &mut self.act_ws.critic_cache,
+                Par::Seq,
+            );
+            q_out[..rows].copy_from_slice(q);
+        }
+        self.act_ws.x = x;
+    }
+
+    /// Every parameter, optimiser moment and normaliser sum, by name.
+    pub fn export_tensors(&self) -> TensorMap {
+        let mut map = TensorMap::new();
+        tensors::export_mlp(&mut map, "actor", &self.actor);
+        tensors::export_mlp(&mut map, "actor_target", &self.actor_target);
+        tensors::export_adam(&mut map, "actor.adam", &self.actor_adam);
+        for (i, critic) in self.critics.iter().enumerate() {
+            let name = if i == 0 {
+                "critic".to_string()
+            } else {
+                format!("critic{}", i + 1)
+            };
+            tensors::export_mlp(&mut map, &name, &critic.net);
+            tensors::export_mlp(&mut map, &format!("{name}_target"), &critic.target);
+            tensors::export_adam(&mut map, &format!("{name}.adam"), &critic.adam);
+        }
+        tensors::export_norm(&mut map, "obs_norm", &self.obs_norm);
+        tensors::export_norm(&mut map, "goal_norm", &self.goal_norm);
+        tensors::put_f64(&mut map, "updates".into(), vec![1], &[self.updates as f64]);
+        map
+    }
+
+    /// Restores the state written by [`Ddpg::export_tensors`]; every tensor must fit.
+    pub fn import_tensors(&mut self, map: &TensorMap) -> Result<(), LearnerError> {
+        let mut next = self.clone();
+        tensors::import_mlp(map, "actor", &mut next.actor)?;
+        tensors::import_mlp(map, "actor_target", &mut next.actor_target)?;
+        tensors::import_adam(map, "actor.adam", &mut next.actor_adam)?;
+        for (i, critic) in next.critics.iter_mut().enumerate() {
+            let name = if i == 0 {
+                "critic".to_string()
+            } else {
+                format!("critic{}", i + 1)
+            };
+            tensors::import_mlp(map, &name, &mut critic.net)?;
+            tensors::import_mlp(map, &format!("{name}_target"), &mut critic.target)?;
+            tensors::import_adam(map, &format!("{name}.adam"), &mut critic.adam)?;
+        }
+        tensors::import_norm(map, "obs_norm", &mut next.obs_norm)?;
+        tensors::import_norm(map, "goal_norm", &mut next.goal_norm)?;
+        next.updates = tensors::get_f64(map, "updates", &[1])?[0] as u64;
+        *self = next;
+        Ok(())
+    }
+}
+
+/// Writes `[norm(o), norm(g)]` of `rows` row-major rows into the first columns of `dst`.
+fn normalise_inputs(
+    obs_norm: &Normalizer,
+    goal_norm: &Normalizer,
+    observations: &[f32],
+    goals: &[f32],
+    rows: usize,
+    dst: &mut [f32],
+) {
+    obs_norm.normalize_into_columns(observations, rows, dst, 0);
+    goal_norm.normalize_into_columns(goals, rows, dst, obs_norm.size());
+}
+
+fn all_finite(values: &[f32]) -> bool {
+    values.iter().all(|v| v.is_finite())
+}
+
+/// Inputs of Zuo et al.'s supervised critic term.
+pub struct SupervisedTerms<'a> {
+    pub settings: SupervisedCritic,
+    pub is_demo: &'a [bool],
+    /// `Q(s, μ(s))` per row.
+    pub q_pi: &'a [f32],
+    /// `μ(s)`, column-major `rows × action_dim`.
+    pub pi: &'a [f32],
+    /// Demo actions, row-major.
+    pub actions: &'a [f32],
+    pub action_dim: usize,
+}
+
+/// Critic loss `mean (q − y)² + λ · mean_demo (Q_sup − q)²`; writes `dL/dq` into `d_q` and
+/// returns `(total loss, J_sup)`.
+pub fn critic_loss(
+    q: &[f32],
+    y: &[f32],
+    supervised: Option<SupervisedTerms<'_>>,
+    d_q: &mut [f32],
+) -> (f32, f32) {
+    let rows = q.len();
+    let mut loss = 0.0f32;
+    for r in 0..rows {
+        let e = q[r] - y[r];
+        loss += e * e;
+        d_q[r] = 2.0 * e / rows as f32;
+    }
+    loss /= rows as f32;
+    let mut j_sup = 0.0;
+    if let Some(s) = supervised {
+        let n_demo = s.is_demo.iter().filter(|d| **d).count();
+        if n_demo > 0 {
+            for r in (0..rows).filter(|r| s.is_demo[*r]) {
+                let dist2: f32 = (0..s.action_dim)
+                    .map(|k| {
+                        let d = s.pi[k * rows + r] - s.actions[r * s.action_dim + k];
+                        d * d
+                    })
+                    .sum();
+                let h = if dist2.sqrt() < s.settings.epsilon {
+                    0.0
+                } else {
+                    s.settings.margin
+                };
+                let q_sup = h + s.q_pi[r];
+                let e = q_sup - q[r];
+                j_sup += e * e;
+                d_q[r] += -2.0 * s.settings.lambda * e / n_demo as f32;
+            }
+            j_sup /= n_demo as f32;
+            loss += s.settings.lambda * j_sup;
+        }
+    }
+    (loss, j_sup)
+}
+
+/// Inputs of the actor loss besides `π` and `dQ/da`.
+pub struct ActorTerms<'a> {
+    pub lambda1: f32,
+    pub lambda2: f32,
+    pub action_l2: f32,
+    pub max_u: f32,
+    pub q_filter: bool,
+    pub is_demo: &'a [bool],
+    /// `Q(s, a)` with the batch's action.
+    pub q_sa: &'a [f32],
+    /// `Q(s, π(s))`.
+    pub q_pi: &'a [f32],
+    /// Batch actions, row-major.
+    pub actions: &'a [f32],
+}
+
+/// Actor loss value and components.
+pub struct ActorLossOutput {
+    pub loss: f32,
+    pub bc_loss: f32,
+    pub q_filter_accept: Option<f32>,
+}
+
+/// The actor loss `λ1 (−mean Q(s, π) + action_l2 · mean (π/max_u)²) + λ2 Σ_demo ||π − a||²`
+/// and its gradient w.r.t. `π` (column-major `rows × action_dim`), given `dq_da`, the gradient
+/// of `−λ1 · mean Q` w.r.t. the critic's action input `π / max_u`.
+pub fn actor_loss_output_grad(
+    pi: &[f32],
+    dq_da: &[f32],
+    t: &ActorTerms<'_>,
+    d_pi: &mut [f32],
+) -> ActorLossOutput {
+    let rows = t.q_pi.len();
+    let act = pi.len() / rows;
+    let mean_q = t.q_pi.iter().sum::<f32>() / rows as f32;
+    let mut l2 = 0.0;
+    let elems = (rows * act) as f32;
+    for i in 0..rows * act {
+        let p = pi[i] / t.max_u;
+        l2 += p * p;
+        // The critic sees π / max_u, hence the chain factor 1 / max_u.
+        d_pi[i] = dq_da[i] / t.max_u + t.lambda1 * t.action_l2 * 2.0 * p / (t.max_u * elems);
+    }
+    l2 /= elems;
+    let mut bc_loss = 0.0;
+    let (mut demo_rows, mut accepted) = (0usize, 0usize);
+    if t.lambda2 != 0.0 {
+        for r in (0..rows).filter(|r| t.is_demo[*r]) {
+            demo_rows += 1;
+            // Q-filter: clone the demonstrator only where its action looks better than π's.
+            if t.q_filter && t.q_sa[r] <= t.q_pi[r] {
+                continue;
+            }
+            accepted += 1;
+            for k in 0..act {
+                let d = pi[k * rows + r] - t.actions[r * act + k];
+                bc_loss += d * d;
+                d_pi[k * rows + r] += t.lambda2 * 2.0 * d;
+            }
+        }
+    }
+    ActorLossOutput {
+        loss: t.lambda1 * (-mean_q + t.action_l2 * l2) + t.lambda2 * bc_loss,
+        bc_loss,
+        q_filter_accept: (t.q_filter && demo_rows > 0).then(|| accepted as f32 / demo_rows as f32),
+    }
+}

@@ -1,0 +1,317 @@
+//! DQN for discrete actions (bit flipping), with a target network and a double-DQN option.
+//!
+//! `Q(s, g, ·) = MLP([norm(o), norm(g)])` with one output per action. Target
+//! `y = r + γ (1 − terminated) Q'(s', g, a*)` with `a* = argmax Q'(s', g, ·)` (or, for
+//! double DQN, `a* = argmax Q(s', g, ·)` evaluated by `Q'`), clipped to `target_clip`.
+//! Loss: mean squared or Huber (smooth L1, δ = 1) of `Q(s, g, a) − y`.
+
+use faer::Par;
+use herd_core::Batch;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use crate::ddpg::NormSettings;
+use crate::tensors::{self, TensorMap};
+use crate::{Adam, LearnerError, Mlp, MlpCache, Normalizer, OutputActivation};
+
+/// Regression loss of the TD error.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TdLoss {
+    MeanSquared,
+    /// Smooth L1 with δ = 1 (as in SB3's DQN).
+    Huber,
+}
+
+/// Settings of a DQN learner.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DqnConfig {
+    pub observation_dim: usize,
+    pub goal_dim: usize,
+    pub n_actions: usize,
+    pub hidden: Vec<usize>,
+    pub lr: f32,
+    pub gamma: f32,
+    /// Target update `θ' ← polyak θ' + (1 − polyak) θ` (1 − τ).
+    pub polyak: f32,
+    pub double_dqn: bool,
+    pub loss: TdLoss,
+    pub target_clip: Option<(f32, f32)>,
+    pub norm: NormSettings,
+    pub batch_capacity: usize,
+    pub threads: usize,
+    pub seed: u64,
+}
+
+/// Figures of one update.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DqnStats {
+    pub loss: f32,
+    pub mean_q: f32,
+}
+
+/// A DQN learner.
+#[derive(Debug, Clone)]
+pub struct Dqn {
+    config: DqnConfig,
+    q: Mlp,
+    q_target: Mlp,
+    adam: Adam,
+    obs_norm: Normalizer,
+    goal_norm: Normalizer,
+    x: Vec<f32>,
+    x_next: Vec<f32>,
+    cache: MlpCache,
+    cache_next: MlpCache,
+    cache_target: MlpCache,
+    d_out: Vec<f32>,
+    grad: Vec<f32>,
+    best_next: Vec<usize>,
+    updates: u64,
+    par: Par,
+}
+
+impl Dqn {
+    pub fn new(config: DqnConfig) -> Result<Self, LearnerError> {
+        if !(0.0..1.0).contains(&config.gamma) {
+            return Err(LearnerError::InvalidConfig {
+                field: "gamma",
+                reason: "must be in [0, 1)".into(),
+            });
+        }
+        if config.n_actions == 0 || config.batch_capacity == 0 || config.threads == 0 {
+            return Err(LearnerError::InvalidConfig {
+                field: "n_actions",
+                reason: "actions, batch capacity and threads must be positive".into(),
+            });
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
+        let input = config.observation_dim + config.goal_dim;
+        let mut sizes = vec![input];
+        sizes.extend(&config.hidden);
+        sizes.push(config.n_actions);
+        let q = Mlp::new(&sizes, OutputActivation::Linear, &mut rng);
+        let cap = config.batch_capacity;
+        let n = config.norm;
+        Ok(Dqn {
+            q_target: q.clone(),
+            adam: Adam::new(q.n_params(), config.lr),
+            obs_norm: Normalizer::new(
+                config.observation_dim,
+                n.norm_eps,
+                n.norm_clip,
+                n.clip_raw,
+                n.enabled,
+            ),
+            goal_norm: Normalizer::new(
+                config.goal_dim,
+                n.norm_eps,
+                n.norm_clip,
+                n.clip_raw,
+                n.enabled,
+            ),
+            x: vec![0.0; cap * input],
+            x_next: vec![0.0; cap * input],
+            cache: q.cache(cap),
+            cache_next: q.cache(cap),
+            cache_target: q.cache(cap),
+            d_out: vec![0.0; cap * config.n_actions],
+            grad: vec![0.0; q.n_params()],
+            best_next: vec![0; cap],
+            updates: 0,
+            par: if config.threads > 1 {
+                Par::rayon(config.threads)
+            } else {
+                Par::Seq
+            },
+            q,
+            config,
+        })
+    }
+
+    pub fn config(&self) -> &DqnConfig {
+        &self.config
+    }
+    pub fn obs_normalizer_mut(&mut self) -> &mut Normalizer {
+        &mut self.obs_norm
+    }
+    pub fn goal_normalizer_mut(&mut self) -> &mut Normalizer {
+        &mut self.goal_norm
+    }
+    pub fn updates(&self) -> u64 {
+        self.updates
+    }
+
+    /// One gradient step. Batch actions hold the action index as `f32`.
+    pub fn update(&mut self, batch: &Batch) -> Result<DqnStats, LearnerError> {
+        let rows = batch.len();
+        let c = &self.config;
+        if rows > c.batch_capacity {
+            return Err(LearnerError::BatchTooLarge {
+                rows,
+                capacity: c.batch_capacity,
+            });
+        }
+        if batch.action_dim != 1 {
+            return Err(LearnerError::Dimension {
+                what: "batch action_dim (discrete)",
+                expected: 1,
+                found: batch.action_dim,
+            });
+        }
+        let input = c.observation_dim + c.goal_dim;
+        let n_act = c.n_actions;
+        let par = self.par;
+        for (src, dst) in [
+            (&batch.observations, &mut self.x),
+            (&batch.next_observations, &mut self.x_next),
+        ] {
+            self.obs_norm.normalize_into_columns(src, rows, dst, 0);
+            self.goal_norm.normalize_into_columns(
+                &batch.desired_goals,
+                rows,
+                dst,
+                c.observation_dim,
+            );
+        }
+        let x_next = &self.x_next[..rows * input];
+        if c.double_dqn {
+            let q_online = self.q.forward(x_next, rows, &mut self.cache_next, par);
+            argmax_rows(q_online, rows, n_act, &mut self.best_next);
+        }
+        let q_next = self
+            .q_target
+            .forward(x_next, rows, &mut self.cache_target, par);
+        if !c.double_dqn {
+            argmax_rows(q_next, rows, n_act, &mut self.best_next);
+        }
+        let q = self
+            .q
+            .forward(&self.x[..rows * input], rows, &mut self.cache, par);
+        self.d_out[..rows * n_act].fill(0.0);
+        let (mut loss, mut mean_q) = (0.0f32, 0.0f32);
+        for r in 0..rows {
+            let a = batch.actions[r] as usize;
+            if a >= n_act {
+                return Err(LearnerError::Dimension {
+                    what: "discrete action index",
+                    expected: n_act,
+                    found: a,
+                });
+            }
+            let mut y = batch.rewards[r]
+                + c.gamma * (1.0 - batch.terminated[r]) * q_next[self.best_next[r] * rows + r];
+            if let Some((lo, hi)) = c.target_clip {
+                y = y.clamp(lo, hi);
+            }
+            let qa = q[a * rows + r];
+            mean_q += qa;
+            let e = qa - y;
+            let (l, g) = match c.loss {
+                TdLoss::MeanSquared => (e * e, 2.0 * e),
+                TdLoss::Huber if e.abs() <= 1.0 => (0.5 * e * e, e),
+                TdLoss::Huber => (e.abs() - 0.5, e.signum()),
+            };
+            loss += l;
+            self.d_out[a * rows + r] = g / rows as f32;
+        }
+        loss /= rows as f32;
+        if !loss.is_finite() {
+            return Err(LearnerError::NonFinite {
+                what: "DQN loss",
+                update: self.updates,
+            });
+        }
+        self.q.backward(
+            &self.x[..rows * input],
+            &mut self.cache,
+            &self.d_out[..rows * n_act],
+            Some(&mut self.grad),
+            None,
+            par,
+        );
+        if !self.grad.iter().all(|g| g.is_finite()) {
+            return Err(LearnerError::NonFinite {
+                what: "DQN gradient",
+                update: self.updates,
+            });
+        }
+        self.adam.step(self.q.params_mut(), &self.grad);
+        self.updates += 1;
+        Ok(DqnStats {
+            loss,
+            mean_q: mean_q / rows as f32,
+        })
+    }
+
+    /// Moves the target network toward the online one.
+    pub fn update_target(&mut self) {
+        self.q_target.polyak_from(&self.q, self.config.polyak);
+    }
+
+    /// Greedy actions (as `f32` indices) for `rows` row-major observations and goals; the
+    /// largest Q-value per row goes to `max_q` if given.
+    pub fn act(
+        &mut self,
+        observations: &[f32],
+        goals: &[f32],
+        rows: usize,
+        actions: &mut [f32],
+        max_q: Option<&mut [f32]>,
+    ) {
+        let input = self.config.observation_dim + self.config.goal_dim;
+        let n_act = self.config.n_actions;
+        let mut x = vec![0.0; rows * input];
+        self.obs_norm
+            .normalize_into_columns(observations, rows, &mut x, 0);
+        self.goal_norm
+            .normalize_into_columns(goals, rows, &mut x, self.config.observation_dim);
+        let mut cache = self.q.cache(rows);
+        let q = self.q.forward(&x, rows, &mut cache, Par::Seq);
+        let mut best = vec![0usize; rows];
+        argmax_rows(q, rows, n_act, &mut best);
+        for r in 0..rows {
+            actions[r] = best[r] as f32;
+        }
+        if let Some(out) = max_q {
+            for r in 0..rows {
+                out[r] = q[best[r] * rows + r];
+            }
+        }
+    }
+
+    pub fn export_tensors(&self) -> TensorMap {
+        let mut map = TensorMap::new();
+        tensors::export_mlp(&mut map, "q", &self.q);
+        tensors::export_mlp(&mut map, "q_target", &self.q_target);
+        tensors::export_adam(&mut map, "q.adam", &self.adam);
+        tensors::export_norm(&mut map, "obs_norm", &self.obs_norm);
+        tensors::export_norm(&mut map, "goal_norm", &self.goal_norm);
+        tensors::put_f64(&mut map, "updates".into(), vec![1], &[self.updates as f64]);
+        map
+    }
+
+    pub fn import_tensors(&mut self, map: &TensorMap) -> Result<(), LearnerError> {
+        let mut next = self.clone();
+        tensors::import_mlp(map, "q", &mut next.q)?;
+        tensors::import_mlp(map, "q_target", &mut next.q_target)?;
+        tensors::import_adam(map, "q.adam", &mut next.adam)?;
+        tensors::import_norm(map, "obs_norm", &mut next.obs_norm)?;
+        tensors::import_norm(map, "goal_norm", &mut next.goal_norm)?;
+        next.updates = tensors::get_f64(map, "updates", &[1])?[0] as u64;
+        *self = next;
+        Ok(())
+    }
+}
+
+/// Index of the largest value per row of a column-major `rows × cols` matrix (first on ties).
+fn argmax_rows(values: &[f32], rows: usize, cols: usize, out: &mut [usize]) {
+    for r in 0..rows {
+        let mut best = 0;
+        for k in 1..cols {
+            if values[k * rows + r] > values[best * rows + r] {
+                best = k;
+            }
+        }
+        out[r] = best;
+    }
+}

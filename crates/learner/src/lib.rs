@@ -1,0 +1,42 @@
+//! # herd-learner — actor-critic and DQN learners on faer matrices
+//!
+//! This crate owns the numerical learning core of herd, in `f32`:
+//!
+//! * [`Mlp`] — dense ReLU networks with a linear or `max_u · tanh` output, Xavier init, and
+//!   hand-written backward passes (parameter and input gradients); [`MlpCache`] holds the
+//!   preallocated activations so updates do not allocate.
+//! * [`Adam`] and the running input [`Normalizer`] (reference semantics: std floor
+//!   `norm_eps`, clip `±norm_clip`, mergeable sums).
+//! * [`Ddpg`] — DDPG exactly as the HER reference updates it (target clip, action L2, polyak
+//!   target update), with [`Td3Options`], Nair et al.'s [`BehaviourCloning`] loss and Q-filter,
+//!   and Zuo et al.'s [`SupervisedCritic`] loss.
+//! * [`Dqn`] — DQN with a target network and a double-DQN option, for discrete actions.
+//! * [`TensorMap`] — every learner exports and imports its state as named tensors; file
+//!   formats are the runner's business.
+//!
+//! Batches are the row-major [`herd_core::Batch`]; internally a batch is a column-major
+//! `rows × features` matrix so that narrow outputs stay fast. Parallelism is explicit: the
+//! `threads` setting of a learner selects faer's `Par::Seq` or `Par::rayon(n)` (running inside
+//! the caller's rayon pool).
+//!
+//! It depends only on herd-core (never on buffers, environments or the simulator) and knows
+//! no file format. Limitations: dense layers only; one process (no MPI-style gradient
+//! averaging — the normaliser's sums can still be merged).
+
+mod adam;
+pub mod ddpg;
+pub mod dqn;
+mod error;
+mod mlp;
+mod normalizer;
+mod tensors;
+
+pub use adam::Adam;
+pub use ddpg::{
+    BehaviourCloning, Ddpg, DdpgConfig, NormSettings, SupervisedCritic, Td3Options, UpdateStats,
+};
+pub use dqn::{Dqn, DqnConfig, DqnStats, TdLoss};
+pub use error::LearnerError;
+pub use mlp::{InputGrad, Mlp, MlpCache, OutputActivation};
+pub use normalizer::{Normalizer, NormalizerStats};
+pub use tensors::{Tensor, TensorData, TensorMap};
