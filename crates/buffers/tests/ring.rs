@@ -279,3 +279,34 @@ fn sampling_keeps_its_capacity() {
     assert_eq!(capacities(&batch), before);
     assert_eq!(buffer.scratch_capacity(), scratch);
 }
+
+#[test]
+fn a_buffer_rebuilt_from_its_episodes_samples_the_same() {
+    // What a checkpoint resume does: store `episodes()` into a fresh buffer.
+    let mut original = ReplayBuffer::new(100, common::OBS_DIM, 1, 1).unwrap();
+    for (id, len) in [(0, 30), (1, 40), (2, 50), (3, 20)] {
+        original.store_episode(episode(id, len, id == 2)).unwrap();
+    }
+    let mut restored = ReplayBuffer::new(100, common::OBS_DIM, 1, 1).unwrap();
+    for e in original.episodes() {
+        restored.store_episode(e.clone()).unwrap();
+    }
+    assert_eq!(restored.len_transitions(), original.len_transitions());
+    let reward = EqualityReward::default();
+    let draw = |buffer: &ReplayBuffer| {
+        let mut batch = buffer.new_batch(300);
+        let mut rng = ChaCha8Rng::seed_from_u64(12);
+        buffer
+            .sample(
+                &mut rng,
+                300,
+                &HerConfig::future(4.0),
+                Some(&reward),
+                false,
+                &mut batch,
+            )
+            .unwrap();
+        batch
+    };
+    assert_eq!(draw(&original), draw(&restored));
+}
