@@ -1,0 +1,131 @@
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use crate::{EpisodeKind, Expect, ReadMode, RecordError, read_demo_file};
+
+/// What `cargo xtask inspect <file>` prints.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Summary {
+    pub path: PathBuf,
+    pub kind: EpisodeKind,
+    pub task: String,
+    pub robot: String,
+    pub robot_sha256: String,
+    pub action_mode: String,
+    pub seed: Option<u64>,
+    pub episodes: usize,
+    /// Total number of steps (actions) over all episodes.
+    pub steps: usize,
+    /// Fraction of episodes whose last step `is_success`.
+    pub success_rate: f64,
+    pub mean_return: f64,
+    pub mean_length: f64,
+    pub observation_dim: usize,
+    pub goal_dim: usize,
+    pub action_dim: usize,
+    /// Whether a `foxglove.SceneUpdate` channel with frames is present.
+    pub has_scene: bool,
+    /// File size.
+    pub bytes: u64,
+    /// Generator settings, sorted by key.
+    pub generator: Vec<(String, String)>,
+}
+
+/// Reads `path` strictly (any damage is an error) and summarises it.
+pub fn inspect(path: &Path) -> Result<Summary, RecordError> {
+    let file = read_demo_file(path, &Expect::default(), ReadMode::Strict)?;
+    let bytes = std::fs::metadata(path)
+        .map_err(|source| RecordError::Io {
+            path: path.to_path_buf(),
+            action: "stat",
+            source,
+        })?
+        .len();
+    let episodes = file.episodes.len();
+    let steps: usize = file.episodes.iter().map(|e| e.len()).sum();
+    let successes = file.episodes.iter().filter(|e| e.success()).count();
+    let total_return: f64 = file
+        .episodes
+        .iter()
+        .map(|e| e.episode_return() as f64)
+        .sum();
+    let per = |x: f64| {
+        if episodes == 0 {
+            0.0
+        } else {
+            x / episodes as f64
+        }
+    };
+    let meta = file.meta;
+    Ok(Summary {
+        path: path.to_path_buf(),
+        kind: meta.kind,
+        task: meta.task,
+        robot: meta.robot,
+        robot_sha256: meta.robot_sha256,
+        action_mode: meta.action_mode,
+        seed: meta.seed,
+        episodes,
+        steps,
+        success_rate: per(successes as f64),
+        mean_return: per(total_return),
+        mean_length: per(steps as f64),
+        observation_dim: meta.observation_dim,
+        goal_dim: meta.goal_dim,
+        action_dim: meta.action_dim,
+        has_scene: file.scenes.iter().any(Option::is_some),
+        bytes,
+        generator: meta.generator.into_iter().collect(),
+    })
+}
+
+impl fmt::Display for Summary {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(f, "file          {}", self.path.display())?;
+        writeln!(f, "kind          {}", self.kind)?;
+        writeln!(f, "task          {}", self.task)?;
+        let robot = if self.robot.is_empty() {
+            "-"
+        } else {
+            &self.robot
+        };
+        let hash = if self.robot_sha256.is_empty() {
+            "-"
+        } else {
+            &self.robot_sha256
+        };
+        writeln!(f, "robot         {robot} (sha256 {hash})")?;
+        writeln!(f, "action mode   {}", self.action_mode)?;
+        match self.seed {
+            Some(seed) => writeln!(f, "seed          {seed}")?,
+            None => writeln!(f, "seed          -")?,
+        }
+        writeln!(
+            f,
+            "dimensions    observation {}, goal {}, action {}",
+            self.observation_dim, self.goal_dim, self.action_dim
+        )?;
+        writeln!(f, "episodes      {}", self.episodes)?;
+        writeln!(
+            f,
+            "steps         {} (mean length {:.1})",
+            self.steps, self.mean_length
+        )?;
+        writeln!(f, "success rate  {:.3}", self.success_rate)?;
+        writeln!(f, "mean return   {:.3}", self.mean_return)?;
+        writeln!(
+            f,
+            "scene         {}",
+            if self.has_scene {
+                "yes (/herd/scene)"
+            } else {
+                "no"
+            }
+        )?;
+        write!(f, "bytes         {}", self.bytes)?;
+        for (key, value) in &self.generator {
+            write!(f, "\ngenerator     {key} = {value}")?;
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,48 @@
+//! # herd-record — demo and recorded-episode files
+//!
+//! This crate owns herd's on-disk episode format: one MCAP file holding many episodes, with
+//! a `herd.demo` metadata record (task, robot file and its SHA-256, action mode, seed,
+//! generator settings, dimensions, format version), a `/herd/step` JSON channel (one
+//! message per step plus one for the final state), a `/herd/episode` summary channel and an
+//! optional `/herd/scene` channel of `foxglove.SceneUpdate` messages, in zstd chunks. Log
+//! times are simulated time, so Foxglove plays episodes at real speed. The format is
+//! specified in `docs/demo-format.md`.
+//!
+//! Main items:
+//! * [`DemoWriter`] — `create`, `write_episode`, `finish`; atomic (temporary file + rename)
+//!   and deterministic (same episodes → same bytes).
+//! * [`read_demo_file`] with [`Expect`] and [`ReadMode`] → [`DemoFile`]: validates the file
+//!   against the environment, fails clearly on truncation, corrupt chunks and missing steps,
+//!   or salvages the intact episodes and lists the rest as [`SkipReason`]s.
+//! * [`SceneFrame`], [`SceneEntity`], [`Shape`], [`Pose`] — the plain scene data the
+//!   simulator hands over; mapped onto Foxglove's `foxglove.SceneUpdate` JSON schema.
+//! * [`import_npz`] / [`export_npz`] — the numeric subset of the reference `.npz` demo format.
+//! * [`inspect`] → [`Summary`] (with `Display`) for `cargo xtask inspect`; [`bench::run`] for
+//!   `cargo xtask bench`.
+//!
+//! It depends on herd-core only among our crates, and must not depend on the simulator,
+//! the environments or the learner: they depend on it, or convert into its types.
+//!
+//! Limitations: files are read whole into memory (fine for demo files of a few hundred MB
+//! at most); numbers travel as JSON, so files are larger than a binary encoding would make
+//! them (zstd takes most of that back); pickled `.npz` object arrays are refused; the scene
+//! mapping covers cubes, spheres and cylinders.
+
+pub mod bench;
+mod error;
+mod inspect;
+mod messages;
+mod meta;
+mod npz;
+mod reader;
+mod scene;
+mod writer;
+
+pub use error::{RecordError, SkipReason};
+pub use inspect::{Summary, inspect};
+pub use messages::{EPISODE_TOPIC, SCENE_TOPIC, STEP_TOPIC};
+pub use meta::{DemoMeta, EpisodeKind, FORMAT_VERSION, META_RECORD, sha256_file};
+pub use npz::{export_npz, import_npz};
+pub use reader::{DemoFile, Expect, ReadMode, read_demo_bytes, read_demo_file};
+pub use scene::{Pose, SCENE_SCHEMA_NAME, SceneEntity, SceneFrame, Shape};
+pub use writer::{DemoWriter, EPISODE_GAP_NS, WriteReport, WriteSettings};
