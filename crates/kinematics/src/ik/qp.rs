@@ -104,7 +104,150 @@ impl BoxQp {
         for i in 0..self.n {
             self.solution[i] = x[i].clamp(self.lower[i], self.upper[i]);
         }
+        self.polish();
         Ok(())
+    }
+
+    /// Refines the interior-point solution, which stays slightly inside active bounds, to the
+    /// exact minimiser by a few active-set iterations: start from the bounds whose dual exceeds
+    /// their slack, solve the free variables exactly (Cholesky of the free block of `H`), add
+    /// a free variable that leaves the box to the active set at that bound, release an active
+    /// one whose multiplier has the wrong sign, and repeat. The result is kept only once it is
+    /// a KKT point (feasible, sign-correct multipliers); otherwise the clamped interior-point
+    /// solution stays.
+    fn polish(&mut self) {
+        let n = self.n;
+        if n > MAX_POLISH {
+            return;
+        }
+        let (z, s) = (&self.solver.solution.z, &self.solver.solution.s);
+        // -1 at lower, +1 at upper, 0 free.
+        let mut active = [0i8; MAX_POLISH];
+        for i in 0..n {
+            if z[i] > s[i] {
+                active[i] = 1;
+            } else if z[n + i] > s[n + i] {
+                active[i] = -1;
+            }
+        }
+        let tolerance = 1e-12 * (1.0 + self.gradient.iter().fold(0.0_f64, |m, g| m.max(g.abs())));
+        for _ in 0..2 * n + 2 {
+            let Some(x) = self.solve_with_active_set(&active) else {
+                return;
+            };
+            let mut changed = false;
+            for i in 0..n {
+                if active[i] == 0 {
+                    if x[i] > self.upper[i] {
+                        active[i] = 1;
+                        changed = true;
+                    } else if x[i] < self.lower[i] {
+                        active[i] = -1;
+                        changed = true;
+                    }
+                }
+            }
+            if !changed {
+                for i in 0..n {
+                    if active[i] != 0 {
+                        let gradient: f64 =
+                            (0..n).map(|j| self.hessian[i * n + j] * x[j]).sum::<f64>()
+                                - self.gradient[i];
+                        if f64::from(active[i]) * gradient > tolerance {
+                            active[i] = 0;
+                            changed = true;
+                        }
+                    }
+                }
+            }
+            if !changed {
+                self.solution.copy_from_slice(&x[..n]);
+                return;
+            }
+        }
+    }
+
+    /// Minimiser with the variables of `active` fixed at their bounds (-1 lower, +1 upper).
+    fn solve_with_active_set(&self, active: &[i8; MAX_POLISH]) -> Option<[f64; MAX_POLISH]> {
+        let n = self.n;
+        let mut x = [0.0; MAX_POLISH];
+        let mut free = [0usize; MAX_POLISH];
+        let mut m = 0;
+        for i in 0..n {
+            match active[i] {
+                1 => x[i] = self.upper[i],
+                -1 => x[i] = self.lower[i],
+                _ => {
+                    free[m] = i;
+                    m += 1;
+                }
+            }
+        }
+        // Solve H_FF x_F = g_F - H_FA x_A by Cholesky.
+        let mut factor = [[0.0; MAX_POLISH]; MAX_POLISH];
+        let mut rhs = [0.0; MAX_POLISH];
+        for a in 0..m {
+            let i = free[a];
+            rhs[a] = self.gradient[i]
+                - (0..n)
+                    .filter(|&j| active[j] != 0)
+                    .map(|j| self.hessian[i * n + j] * x[j])
+                    .sum::<f64>();
+            for b in 0..m {
+                factor[a][b] = self.hessian[i * n + free[b]];
+            }
+        }
+        for a in 0..m {
+            for b in 0..=a {
+                let mut sum = factor[a][b];
+                for k in 0..b {
+                    sum -= factor[a][k] * factor[b][k];
+                }
+                if a == b {
+                    if !(sum > 0.0) {
+                        return None;
+                    }
+                    factor[a][a] = sum.sqrt();
+                } else {
+                    factor[a][b] = sum / factor[b][b];
+                }
+            }
+        }
+        for a in 0..m {
+            let mut sum = rhs[a];
+            for k in 0..a {
+                sum -= factor[a][k] * rhs[k];
+            }
+            rhs[a] = sum / factor[a][a];
+        }
+        for a in (0..m).rev() {
+            let mut sum = rhs[a];
+            for k in a + 1..m {
+                sum -= factor[k][a] * rhs[k];
+            }
+            rhs[a] = sum / factor[a][a];
+        }
+        for a in 0..m {
+            x[free[a]] = rhs[a];
+        }
+        x[..n].iter().all(|v| v.is_finite()).then_some(x)
+    }
+}
+
+/// Largest chain handled by the polishing step (stack buffers); longer chains keep the
+/// interior-point solution.
+const MAX_POLISH: usize = 16;
+
+impl BoxQp {
+    #[cfg(test)]
+    pub(crate) fn last_status(&self) -> (SolverStatus, u32, f64, f64) {
+        let solution = &self.solver.solution;
+        (
+            solution.status,
+            solution.iterations,
+            solution.r_prim,
+            solution.r_dual,
+        )
     }
 }
 

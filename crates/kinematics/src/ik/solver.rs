@@ -354,3 +354,175 @@ impl IkSolver {
         self.qp.as_ref()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    fn panda_solver() -> IkSolver {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/robots/panda.urdf");
+        let chain = Chain::from_urdf_file(&path, "panda_link0", "panda_tcp").unwrap();
+        IkSolver::new(chain, IkSettings::default())
+    }
+
+    /// A small deterministic generator (no rand dependency in unit tests of the library).
+    struct Lcg(u64);
+    impl Lcg {
+        fn uniform(&mut self, low: f64, high: f64) -> f64 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            low + (high - low) * ((self.0 >> 11) as f64 / (1u64 << 53) as f64)
+        }
+    }
+
+    /// The objective exactly as documented, evaluated from the Jacobian and the task error.
+    fn documented_objective(solver: &IkSolver, q: &[f64], target: &IkTarget, dq: &[f64]) -> f64 {
+        let chain = solver.chain();
+        let jacobian = chain.jacobian(q);
+        let error = solver.task_error(&chain.forward(q), target);
+        let s = solver.settings();
+        let mut linear = [0.0; 3];
+        let mut angular = [0.0; 3];
+        for (column, step) in jacobian.iter().zip(dq) {
+            for k in 0..3 {
+                linear[k] += column[k] * step;
+                angular[k] += column[3 + k] * step;
+            }
+        }
+        let angular = mat_vec(&error.projector, angular);
+        let w_o = if target.tool_down {
+            s.orientation_weight
+        } else {
+            0.0
+        };
+        let mut value = s.position_weight * norm(sub(linear, error.position)).powi(2)
+            + w_o * norm(sub(angular, error.rotation)).powi(2);
+        for i in 0..q.len() {
+            value +=
+                s.rest_weight * (q[i] + dq[i] - solver.rest[i]).powi(2) + s.damping * dq[i].powi(2);
+        }
+        value
+    }
+
+    fn qp_objective(qp: &BoxQp, x: &[f64]) -> f64 {
+        let n = x.len();
+        let mut value = 0.0;
+        for i in 0..n {
+            for j in 0..n {
+                value += 0.5 * x[i] * qp.hessian[i * n + j] * x[j];
+            }
+            value -= qp.gradient[i] * x[i];
+        }
+        value
+    }
+
+    /// KKT conditions of the box QP at `x`, as the scaled natural residual
+    /// `max_i |x_i − clamp(x_i − ∇f_i / H_ii, lower_i, upper_i)|` (in units of `x`, rad): zero
+    /// exactly when `x` is feasible and every gradient component vanishes or points out of the
+    /// box at an active bound. An interior-point solution stays a little inside active bounds
+    /// (slack ≈ μ / multiplier), which this measure tolerates in proportion.
+    fn kkt_violation(qp: &BoxQp, x: &[f64]) -> f64 {
+        let n = x.len();
+        let mut worst = 0.0_f64;
+        for i in 0..n {
+            let gradient: f64 =
+                (0..n).map(|j| qp.hessian[i * n + j] * x[j]).sum::<f64>() - qp.gradient[i];
+            let projected =
+                (x[i] - gradient / qp.hessian[i * n + i]).clamp(qp.lower[i], qp.upper[i]);
+            worst = worst
+                .max((x[i] - projected).abs())
+                .max(qp.lower[i] - x[i])
+                .max(x[i] - qp.upper[i]);
+        }
+        worst
+    }
+
+    #[test]
+    fn qp_matches_the_documented_objective_and_meets_kkt_conditions() {
+        let mut solver = panda_solver();
+        let mut rng = Lcg(5);
+        let mut active_seen = 0;
+        let mut worst = 0.0_f64;
+        for case in 0..40 {
+            let q: Vec<f64> = solver
+                .chain()
+                .limits()
+                .iter()
+                .map(|limit| rng.uniform(limit.lower + 0.02, limit.upper - 0.02))
+                .collect();
+            let target = IkTarget {
+                position: [
+                    rng.uniform(0.2, 0.8),
+                    rng.uniform(-0.4, 0.4),
+                    rng.uniform(0.0, 0.8),
+                ],
+                tool_down: case % 4 != 0,
+                yaw: (case % 3 == 0).then(|| rng.uniform(-1.0, 1.0)),
+            };
+            let dq = solver.step(&q, &target).unwrap();
+            let qp = solver.last_qp().unwrap();
+            // 1. The assembled H, g encode the documented objective: the documented objective
+            //    equals 2 × (½ xᵀHx − gᵀx) + constant, checked on differences of random points.
+            let x: Vec<f64> = (0..7).map(|_| rng.uniform(-0.1, 0.1)).collect();
+            let y: Vec<f64> = (0..7).map(|_| rng.uniform(-0.1, 0.1)).collect();
+            let documented = documented_objective(&solver, &q, &target, &x)
+                - documented_objective(&solver, &q, &target, &y);
+            let assembled = 2.0 * (qp_objective(qp, &x) - qp_objective(qp, &y));
+            assert!(
+                (documented - assembled).abs() < 1e-9 * (1.0 + documented.abs()),
+                "case {case}: {documented} vs {assembled}"
+            );
+            // 2. The returned increment is a KKT point of that QP.
+            let scale = 1.0 + qp.gradient.iter().fold(0.0_f64, |m, g| m.max(g.abs()));
+            let violation = kkt_violation(qp, &dq);
+            worst = worst.max(violation);
+            assert!(
+                violation < 1e-9,
+                "case {case}: KKT violation {violation}, scale {scale}, dq {dq:?}, lower {:?}, upper {:?}, status {:?}",
+                qp.lower,
+                qp.upper,
+                qp.last_status()
+            );
+            // 3. No feasible direction decreases the objective (convex QP: KKT ⇔ optimal),
+            //    checked on random feasible perturbations.
+            let best = qp_objective(qp, &dq);
+            for _ in 0..20 {
+                let other: Vec<f64> = (0..7)
+                    .map(|i| (dq[i] + rng.uniform(-0.02, 0.02)).clamp(qp.lower[i], qp.upper[i]))
+                    .collect();
+                assert!(qp_objective(qp, &other) >= best - 1e-9 * scale);
+            }
+            active_seen += (0..7)
+                .filter(|&i| dq[i] >= qp.upper[i] - 1e-4 || dq[i] <= qp.lower[i] + 1e-4)
+                .count();
+            // 4. The check can fail: the centre of the box is not optimal here.
+            let centre: Vec<f64> = (0..7).map(|i| 0.5 * (qp.lower[i] + qp.upper[i])).collect();
+            if qp_objective(qp, &centre) > best + 1e-6 * scale {
+                assert!(kkt_violation(qp, &centre) > 1e-4);
+            }
+        }
+        // The cases exercise active bounds, not just interior solutions.
+        assert!(active_seen > 10, "only {active_seen} active bounds");
+        eprintln!("largest KKT residual {worst:.2e} rad, {active_seen} active bounds");
+    }
+
+    #[test]
+    fn zero_dof_chain_solves_trivially() {
+        let text = r#"<robot name="r"><link name="a"/><link name="b"/>
+          <joint name="f" type="fixed"><parent link="a"/><child link="b"/>
+            <origin xyz="0 0 1" rpy="0 0 0"/></joint></robot>"#;
+        let chain = Chain::from_urdf_str(text, "fixed.urdf", "a", "b").unwrap();
+        let mut solver = IkSolver::new(chain, IkSettings::default());
+        let target = IkTarget {
+            position: [0.0, 0.0, 1.0],
+            tool_down: false,
+            yaw: None,
+        };
+        assert!(solver.step(&[], &target).unwrap().is_empty());
+        let solution = solver.solve(&[], &target).unwrap();
+        assert!(solution.converged && solution.q.is_empty());
+    }
+}
