@@ -4,11 +4,12 @@
 //!
 //! The default box (arm base frame): x ∈ [0.35, 0.65], y ∈ [-0.2, 0.2],
 //! z ∈ [z_table + 0.02, z_table + 0.45] with z_table = 0; each target is solved from the ready
-//! pose, one thread.
+//! pose, one thread. Then a tracking run: 2,000 targets along a curve in the same box, about
+//! 2 cm apart, each solved from the previous solution (as the Cartesian controller does).
 
 use std::path::Path;
 
-use herd_kinematics::bench::{grid_targets, ik_solve_time};
+use herd_kinematics::bench::{grid_targets, ik_solve_time, ik_tracking_time, tracking_targets};
 use herd_kinematics::{Chain, IkSettings, IkSolver};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -39,5 +40,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         targets.len()
     );
     println!("{report:#?}");
+    let (min, max) = (
+        [x_min, -y_half, z_table + 0.02],
+        [x_max, y_half, z_table + 0.45],
+    );
+    let path = tracking_targets(min, max, 2000, 0.02);
+    let tracking = ik_tracking_time(&mut solver, &ready, &path)?;
+    println!(
+        "tracking, {} targets 0.02 m apart, warm-started:",
+        path.len()
+    );
+    println!("{tracking:#?}");
     Ok(())
 }

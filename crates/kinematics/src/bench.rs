@@ -3,10 +3,9 @@
 use std::time::Instant;
 
 use crate::error::KinematicsError;
-use crate::ik::{IkSolver, IkTarget};
+use crate::ik::{IkSolution, IkSolver, IkTarget};
 
-/// Timing of [`IkSolver::solve`] over a set of targets, each solved from the same start
-/// posture on the calling thread.
+/// Timing of [`IkSolver::solve`] over a set of targets, on the calling thread.
 #[derive(Debug, Clone, PartialEq)]
 pub struct IkBenchReport {
     /// Number of targets solved.
@@ -50,11 +49,57 @@ pub fn grid_targets(min: [f64; 3], max: [f64; 3], per_axis: usize) -> Vec<IkTarg
     targets
 }
 
+/// `count` tool-down targets along a closed Lissajous curve inside the box `[min, max]`,
+/// consecutive targets about `spacing` metres apart or less, like the targets a Cartesian
+/// controller sends (the task contract moves the gripper at most 0.05 m per step per axis).
+pub fn tracking_targets(min: [f64; 3], max: [f64; 3], count: usize, spacing: f64) -> Vec<IkTarget> {
+    let centre: [f64; 3] = std::array::from_fn(|a| 0.5 * (min[a] + max[a]));
+    let half: [f64; 3] = std::array::from_fn(|a| 0.5 * (max[a] - min[a]));
+    let frequency = [1.0, 2.0, 3.0];
+    // Largest speed along the curve per unit parameter, to set the parameter step.
+    let speed: f64 = (0..3)
+        .map(|a| (half[a] * frequency[a]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    let step = spacing / speed.max(1e-12);
+    (0..count)
+        .map(|k| {
+            let t = k as f64 * step;
+            IkTarget::tool_down(std::array::from_fn(|a| {
+                centre[a] + half[a] * (frequency[a] * t + 0.5 * a as f64).sin()
+            }))
+        })
+        .collect()
+}
+
+/// IK solve time when each target is solved from the previous solution (warm start), as a
+/// controller does; the first from `q0`.
+pub fn ik_tracking_time(
+    solver: &mut IkSolver,
+    q0: &[f64],
+    targets: &[IkTarget],
+) -> Result<IkBenchReport, KinematicsError> {
+    let mut q = q0.to_vec();
+    measure(solver, targets, |solver, target| {
+        let solution = solver.solve(&q, target)?;
+        q.clone_from(&solution.q);
+        Ok(solution)
+    })
+}
+
 /// Median (and more) IK solve time in µs for `targets`, each solved from `q0`, single thread.
 pub fn ik_solve_time(
     solver: &mut IkSolver,
     q0: &[f64],
     targets: &[IkTarget],
+) -> Result<IkBenchReport, KinematicsError> {
+    measure(solver, targets, |solver, target| solver.solve(q0, target))
+}
+
+fn measure(
+    solver: &mut IkSolver,
+    targets: &[IkTarget],
+    mut solve: impl FnMut(&mut IkSolver, &IkTarget) -> Result<IkSolution, KinematicsError>,
 ) -> Result<IkBenchReport, KinematicsError> {
     let mut solve_us = Vec::with_capacity(targets.len());
     let mut step_us = Vec::with_capacity(targets.len());
@@ -63,7 +108,7 @@ pub fn ik_solve_time(
     let mut max_position_error = 0.0_f64;
     for target in targets {
         let start = Instant::now();
-        let solution = solver.solve(q0, target)?;
+        let solution = solve(solver, target)?;
         let elapsed = start.elapsed().as_secs_f64() * 1e6;
         solve_us.push(elapsed);
         step_us.push(elapsed / solution.iterations.max(1) as f64);
@@ -89,4 +134,40 @@ fn quantile(values: &mut [f64], fraction: f64) -> f64 {
     values.sort_by(f64::total_cmp);
     let index = ((values.len() - 1) as f64 * fraction).round() as usize;
     values[index]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn target_generators_stay_in_the_box_and_keep_their_spacing() {
+        let (min, max) = ([0.3, -0.2, 0.0], [0.6, 0.2, 0.4]);
+        let grid = grid_targets(min, max, 3);
+        assert_eq!(grid.len(), 27);
+        assert_eq!(grid[0].position, min);
+        assert_eq!(grid[26].position, max);
+        let path = tracking_targets(min, max, 200, 0.03);
+        for pair in path.windows(2) {
+            let gap: f64 = (0..3)
+                .map(|a| (pair[1].position[a] - pair[0].position[a]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            assert!(gap <= 0.03 + 1e-9, "{gap}");
+        }
+        for target in &path {
+            for a in 0..3 {
+                assert!(
+                    target.position[a] >= min[a] - 1e-12 && target.position[a] <= max[a] + 1e-12
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn quantile_of_sorted_values() {
+        let mut values = [5.0, 1.0, 3.0, 2.0, 4.0];
+        assert_eq!(quantile(&mut values, 0.5), 3.0);
+        assert_eq!(quantile(&mut values, 0.9), 5.0);
+    }
 }

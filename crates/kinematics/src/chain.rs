@@ -310,14 +310,15 @@ fn build_chain(
         .map(|joint| (joint.name.as_str(), ()))
         .collect();
     for joint in &robot.joints {
-        if let Some(mimic) = &joint.mimic {
-            if !joint_names.contains_key(mimic.joint.as_str()) {
-                return Err(KinematicsError::MissingJoint {
-                    file: source.to_string(),
-                    joint: mimic.joint.clone(),
-                    context: format!("named by the <mimic> of joint `{}`", joint.name),
-                });
-            }
+        let Some(mimic) = &joint.mimic else {
+            continue;
+        };
+        if !joint_names.contains_key(mimic.joint.as_str()) {
+            return Err(KinematicsError::MissingJoint {
+                file: source.to_string(),
+                joint: mimic.joint.clone(),
+                context: format!("named by the <mimic> of joint `{}`", joint.name),
+            });
         }
     }
 

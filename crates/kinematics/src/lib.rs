@@ -23,6 +23,9 @@
 //! environment) in the IK; the solution is local (differential IK from the start posture), so
 //! a target reachable only through another posture branch may be reported as not converged.
 
+// Small dense matrix code reads best with explicit row/column indices.
+#![allow(clippy::needless_range_loop)]
+
 mod chain;
 mod error;
 mod ik;

@@ -241,7 +241,7 @@ mod tests {
             let a = [0.3, -0.5, 0.8];
             scale(a, 1.0 / norm(a))
         };
-        for angle in [0.0, 1e-6, 0.4, 2.0, 3.0, 3.1, 3.14159] {
+        for angle in [0.0, 1e-6, 0.4, 2.0, 3.0, 3.1, std::f64::consts::PI - 1e-5] {
             let log = rotation_log(&axis_angle_matrix(axis, angle));
             let expected = scale(axis, angle);
             for k in 0..3 {

@@ -1,4 +1,7 @@
 //! The Panda description shipped in `configs/robots/panda.urdf`: forward kinematics against
+
+// Small dense matrix code reads best with explicit row/column indices.
+#![allow(clippy::needless_range_loop)]
 //! hand-derived values, the Jacobian against finite differences, and IK over the tabletop
 //! workspace.
 
@@ -455,4 +458,19 @@ fn step_respects_velocity_and_position_limits() {
             );
         }
     }
+}
+
+#[test]
+fn bench_functions_report_converged_timings() {
+    use herd_kinematics::bench::{grid_targets, ik_solve_time, ik_tracking_time, tracking_targets};
+    let mut solver = solver();
+    let report = ik_solve_time(&mut solver, &READY, &grid_targets(BOX_MIN, BOX_MAX, 2)).unwrap();
+    assert_eq!((report.targets, report.converged), (8, 8));
+    assert!(report.median_solve_us > 0.0 && report.p90_solve_us >= report.median_solve_us);
+    assert!(report.max_position_error <= solver.settings().position_tolerance);
+    let path = tracking_targets(BOX_MIN, BOX_MAX, 50, 0.02);
+    let tracking = ik_tracking_time(&mut solver, &READY, &path).unwrap();
+    assert_eq!(tracking.converged, 50);
+    // Warm-started 2 cm moves need few steps.
+    assert!(tracking.median_iterations <= 3.0, "{tracking:?}");
 }

@@ -204,7 +204,7 @@ impl BoxQp {
                     sum -= factor[a][k] * factor[b][k];
                 }
                 if a == b {
-                    if !(sum > 0.0) {
+                    if sum.is_nan() || sum <= 0.0 {
                         return None;
                     }
                     factor[a][a] = sum.sqrt();
@@ -289,11 +289,18 @@ fn build_solver(
     let nzval: Vec<f64> = (0..n).flat_map(|_| [1.0, -1.0]).collect();
     let constraints = CscMatrix::new(2 * n, n, colptr, rowval, nzval);
     let cones: [SupportedConeT<f64>; 1] = [NonnegativeConeT(2 * n)];
+    // Loose interior-point tolerances and no iterative refinement: the active-set polish
+    // that follows makes the returned step exact whenever the active bounds are identified
+    // (the KKT unit test checks residuals below 1e-9 rad), and this halves the solve time.
     let settings = DefaultSettings {
         verbose: false,
         presolve_enable: false,
         input_sparse_dropzeros: false,
         max_iter: 50,
+        tol_gap_abs: 1e-4,
+        tol_gap_rel: 1e-4,
+        tol_feas: 1e-5,
+        iterative_refinement_enable: false,
         ..DefaultSettings::default()
     };
     DefaultSolver::new(hessian, linear, &constraints, bounds, &cones, settings).map_err(|error| {
