@@ -1,9 +1,9 @@
 //! The Panda description shipped in `configs/robots/panda.urdf`: forward kinematics against
+//! hand-derived values, the Jacobian against finite differences, and IK over the tabletop
+//! workspace.
 
 // Small dense matrix code reads best with explicit row/column indices.
 #![allow(clippy::needless_range_loop)]
-//! hand-derived values, the Jacobian against finite differences, and IK over the tabletop
-//! workspace.
 
 use std::f64::consts::FRAC_PI_4;
 use std::path::PathBuf;
