@@ -474,3 +474,23 @@ fn bench_functions_report_converged_timings() {
     // Warm-started 2 cm moves need few steps.
     assert!(tracking.median_iterations <= 3.0, "{tracking:?}");
 }
+
+#[test]
+fn results_do_not_depend_on_solver_history_and_solver_is_send_and_clone() {
+    fn assert_send<T: Send>(_: &T) {}
+    let mut used = solver();
+    assert_send(&used);
+    let target = IkTarget::tool_down([0.5, 0.1, 0.2]);
+    for position in [[0.4, -0.2, 0.4], [0.6, 0.2, 0.05], [2.0, 0.0, 0.0]] {
+        used.solve(&READY, &IkTarget::tool_down(position)).unwrap();
+    }
+    let after_history = used.solve(&READY, &target).unwrap();
+    let fresh = solver().solve(&READY, &target).unwrap();
+    let cloned = used.clone().solve(&READY, &target).unwrap();
+    // Bit-identical: the environment's snapshot / restore determinism relies on it.
+    assert_eq!(after_history, fresh);
+    assert_eq!(cloned, fresh);
+    let step_a = used.step(&READY, &target).unwrap();
+    let step_b = solver().step(&READY, &target).unwrap();
+    assert_eq!(step_a, step_b);
+}

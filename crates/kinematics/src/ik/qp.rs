@@ -35,12 +35,7 @@ impl BoxQp {
         }
         let mut qp = BoxQp {
             n,
-            solver: build_solver(
-                n,
-                &upper_triangle(n, &hessian),
-                &vec![0.0; n],
-                &vec![1.0; 2 * n],
-            )?,
+            solver: canonical_solver(n)?,
             hessian,
             gradient: vec![0.0; n],
             lower: vec![-1.0; n],
@@ -78,23 +73,31 @@ impl BoxQp {
             .update_P(&self.p_values)
             .and_then(|()| self.solver.update_q(&self.linear))
             .and_then(|()| self.solver.update_b(&self.bounds));
-        let mut status = if updated.is_ok() {
+        let status = if updated.is_ok() {
             self.solver.solve();
             self.solver.solution.status
         } else {
             SolverStatus::Unsolved
         };
-        if !usable(status) {
-            // Rebuild from scratch (fresh equilibration for this data) and try once more.
-            self.solver = build_solver(
-                self.n,
-                &csc_from_upper(self.n, self.p_values.clone()),
-                &self.linear,
-                &self.bounds,
-            )?;
-            self.solver.solve();
-            status = self.solver.solution.status;
+        if usable(status) {
+            return self.finish(status);
         }
+        // Rebuild from scratch (fresh equilibration for this data) and try once more; then
+        // return to the canonical solver so that later results never depend on this event.
+        self.solver = build_solver(
+            self.n,
+            &csc_from_upper(self.n, self.p_values.clone()),
+            &self.linear,
+            &self.bounds,
+        )?;
+        self.solver.solve();
+        let result = self.finish(self.solver.solution.status);
+        self.solver = canonical_solver(self.n)?;
+        result
+    }
+
+    /// Takes clarabel's solution (if usable), clamps it into the box and polishes it.
+    fn finish(&mut self, status: SolverStatus) -> Result<(), KinematicsError> {
         let x = &self.solver.solution.x;
         if !usable(status) || x.iter().any(|v| !v.is_finite()) {
             return Err(KinematicsError::QpSolver {
@@ -255,14 +258,21 @@ fn usable(status: SolverStatus) -> bool {
     matches!(status, SolverStatus::Solved | SolverStatus::AlmostSolved)
 }
 
-fn upper_triangle(n: usize, dense: &[f64]) -> CscMatrix<f64> {
+/// The solver every [`BoxQp`] starts from: set up (and equilibrated) on `H = I`, `g = 0`,
+/// bounds ±1, then only updated in place.
+fn canonical_solver(n: usize) -> Result<DefaultSolver<f64>, KinematicsError> {
     let mut values = Vec::with_capacity(n * (n + 1) / 2);
     for column in 0..n {
         for row in 0..=column {
-            values.push(dense[row * n + column]);
+            values.push(if row == column { 1.0 } else { 0.0 });
         }
     }
-    csc_from_upper(n, values)
+    build_solver(
+        n,
+        &csc_from_upper(n, values),
+        &vec![0.0; n],
+        &vec![1.0; 2 * n],
+    )
 }
 
 /// The dense upper triangle of an n×n matrix in CSC form, from its column-major values.

@@ -46,8 +46,16 @@ pub struct IkSolver {
     rest: Vec<f64>,
 }
 
+impl Clone for IkSolver {
+    /// A solver for the same chain and settings with a fresh QP workspace (results are
+    /// identical: they never depend on the solver's history).
+    fn clone(&self) -> Self {
+        IkSolver::new(self.chain.clone(), self.settings.clone())
+    }
+}
+
 impl IkSolver {
-    /// A solver for `chain`. The QP workspace is allocated here, once.
+    /// A solver for `chain`. The QP workspace is allocated on the first step and reused.
     pub fn new(chain: Chain, settings: IkSettings) -> Self {
         let dof = chain.dof();
         IkSolver {
