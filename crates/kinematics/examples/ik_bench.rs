@@ -33,6 +33,23 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         per_axis,
     );
     let report = ik_solve_time(&mut solver, &ready, &targets)?;
+    // Targets that did not converge, with a necessary condition for reachability: with the tool
+    // down, link7's origin is 0.2104 m above the TCP and the wrist centre 0.088 m from it
+    // horizontally, so the shoulder (0.333 m up) to wrist distance is at least
+    // |(r − 0.088, z + 0.2104 − 0.333)|, r the TCP's distance from the base axis; the arm
+    // cannot stretch it beyond 0.3266 + 0.3928 = 0.7194 m.
+    for target in &targets {
+        let solution = solver.solve(&ready, target)?;
+        if !solution.converged {
+            let [x, y, z] = target.position;
+            let r = (x * x + y * y).sqrt();
+            let wrist = ((r - 0.088).powi(2) + (z + 0.2104 - 0.333).powi(2)).sqrt();
+            println!(
+                "not converged: {:?} error {:.4} m; shoulder-wrist distance needed >= {wrist:.4} m (max 0.7194)",
+                target.position, solution.position_error
+            );
+        }
+    }
     println!(
         "box x [{x_min}, {x_max}] y [-{y_half}, {y_half}] z [{}, {}], {} targets",
         z_table + 0.02,

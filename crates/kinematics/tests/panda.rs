@@ -494,3 +494,43 @@ fn results_do_not_depend_on_solver_history_and_solver_is_send_and_clone() {
     let step_b = solver().step(&READY, &target).unwrap();
     assert_eq!(step_a, step_b);
 }
+
+/// A necessary condition for a tool-down target to be reachable: link7's origin is 0.2104 m
+/// above the TCP and the wrist centre 0.088 m from it horizontally, so the shoulder (0.333 m
+/// up) to wrist distance is at least |(r − 0.088, z + 0.2104 − 0.333)|, with r the TCP's
+/// distance from the base axis; the arm cannot make it longer than
+/// |(0.316, 0.0825)| + |(0.0825, 0.384)| = 0.7194 m.
+fn provably_unreachable(position: [f64; 3]) -> bool {
+    let r = position[0].hypot(position[1]);
+    let needed = (r - 0.088).hypot(position[2] + 0.2104 - 0.333);
+    needed > 0.316_f64.hypot(0.0825) + 0.0825_f64.hypot(0.384)
+}
+
+#[test]
+fn over_the_larger_fetch_like_box_every_target_converges_unless_provably_out_of_reach() {
+    // x ∈ [0.35, 0.75], y ∈ [-0.3, 0.3], z ∈ [0.02, 0.45]: the far corners are beyond the
+    // Panda's reach with the tool down; everything else must converge.
+    let mut solver = solver();
+    let (min, max) = ([0.35, -0.3, 0.02], [0.75, 0.3, 0.45]);
+    let (mut converged, mut out_of_reach) = (0, 0);
+    for target in herd_kinematics::bench::grid_targets(min, max, 6) {
+        let solution = solver.solve(&READY, &target).unwrap();
+        assert!(solution.q.iter().all(|v| v.is_finite()));
+        assert!(within_limits(solver.chain(), &solution.q));
+        if solution.converged {
+            converged += 1;
+            assert!(solution.position_error < 0.002 && solution.orientation_error < 0.0175);
+        } else {
+            out_of_reach += 1;
+            assert!(
+                provably_unreachable(target.position),
+                "reachable target {:?} not converged: {solution:?}",
+                target.position
+            );
+            // The closest pose is close: the far corners miss by centimetres, not decimetres.
+            assert!(solution.position_error < 0.1, "{solution:?}");
+        }
+    }
+    eprintln!("{converged} converged, {out_of_reach} provably out of reach");
+    assert!(converged > 150);
+}
