@@ -18,6 +18,13 @@
 //! the maths are small fixed-size f64 loops. Errors are [`KinematicsError`]s naming the file
 //! and the URDF element.
 //!
+//! Conventions: lengths in metres, angles in radians, every pose in the chain's base frame.
+//! A [`Pose`] rotation is row-major with the frame's axes as columns. Jacobian columns are
+//! `[v_x, v_y, v_z, w_x, w_y, w_z]`, the tip origin's linear and the tip frame's angular
+//! velocity per unit joint speed. "Tool down" means the tip z axis along the base's −z; a yaw
+//! fixes the tip x axis at `(cos yaw, sin yaw, 0)`. For `configs/robots/panda.urdf` use base
+//! `panda_link0` and tip `panda_tcp` (0.1034 m along the hand z, between the finger pads).
+//!
 //! Limitations: serial chains only (every link has at most one parent joint; mimic joints are
 //! not modelled, only checked to name an existing joint); no collision avoidance (self- or
 //! environment) in the IK; the solution is local (differential IK from the start posture), so
