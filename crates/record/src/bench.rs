@@ -59,7 +59,7 @@ pub fn synthetic_episode(
         episode
             .actions
             .extend((0..action_dim).map(|i| value(t, i, 4).clamp(-1.0, 1.0)));
-        let success = t + 10 >= length && index % 4 != 0;
+        let success = t + 10 >= length && !index.is_multiple_of(4);
         episode.is_success.push(success);
         episode.rewards.push(if success { 0.0 } else { -1.0 });
         episode.terminated.push(false);

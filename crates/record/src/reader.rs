@@ -45,19 +45,19 @@ impl Expect {
                 expected,
                 found,
             };
-        if let Some(task) = &self.task {
-            if *task != meta.task {
-                return Err(mismatch("task", task.clone(), meta.task.clone()));
-            }
+        if let Some(task) = &self.task
+            && *task != meta.task
+        {
+            return Err(mismatch("task", task.clone(), meta.task.clone()));
         }
-        if let Some(mode) = &self.action_mode {
-            if *mode != meta.action_mode {
-                return Err(mismatch(
-                    "action_mode",
-                    mode.clone(),
-                    meta.action_mode.clone(),
-                ));
-            }
+        if let Some(mode) = &self.action_mode
+            && *mode != meta.action_mode
+        {
+            return Err(mismatch(
+                "action_mode",
+                mode.clone(),
+                meta.action_mode.clone(),
+            ));
         }
         for (field, expected, found) in [
             (
@@ -68,10 +68,10 @@ impl Expect {
             ("goal_dim", self.goal_dim, meta.goal_dim),
             ("action_dim", self.action_dim, meta.action_dim),
         ] {
-            if let Some(expected) = expected {
-                if expected != found {
-                    return Err(mismatch(field, expected.to_string(), found.to_string()));
-                }
+            if let Some(expected) = expected
+                && expected != found
+            {
+                return Err(mismatch(field, expected.to_string(), found.to_string()));
             }
         }
         Ok(())
@@ -165,6 +165,8 @@ fn scan(path: &Path, bytes: &[u8], mode: ReadMode) -> Result<Scan, RecordError> 
     );
     let mut remaining = bytes;
     let mut chunk_ordinal = 0usize;
+    // Bound on a chunk's declared sizes: a corrupt header must not make us allocate wildly.
+    let chunk_limit = (bytes.len().saturating_mul(100)).clamp(64 << 20, 1 << 30);
     while let Some(event) = reader.next_event() {
         let event = match event {
             Ok(event) => event,
@@ -200,8 +202,9 @@ fn scan(path: &Path, bytes: &[u8], mode: ReadMode) -> Result<Scan, RecordError> 
             }
             LinearReadEvent::Record { opcode, data } => (opcode, data),
         };
-        let record = match parse_record(opcode, data) {
-            Ok(record) => record.into_owned(),
+        let body = data.to_vec();
+        let record = match parse_record(opcode, &body) {
+            Ok(record) => record,
             Err(e) => {
                 if strict {
                     return Err(RecordError::Corrupt {
@@ -216,31 +219,15 @@ fn scan(path: &Path, bytes: &[u8], mode: ReadMode) -> Result<Scan, RecordError> 
             }
         };
         match record {
-            Record::Chunk { header, data } => {
+            Record::Chunk { header, .. } => {
                 let ordinal = chunk_ordinal;
                 chunk_ordinal += 1;
                 let (start_s, end_s) = (
                     ns_to_s(header.message_start_time),
                     ns_to_s(header.message_end_time),
                 );
-                let mut channels = Vec::new();
-                let mut messages = Vec::new();
-                let result = (|| -> Result<(), mcap::McapError> {
-                    for inner in mcap::read::ChunkReader::new(header, &data)? {
-                        match inner? {
-                            Record::Channel(channel) => channels.push((channel.id, channel.topic)),
-                            Record::Message { header, data } => messages.push(RawMessage {
-                                channel_id: header.channel_id,
-                                log_time: header.log_time,
-                                data: data.into_owned(),
-                            }),
-                            _ => {}
-                        }
-                    }
-                    Ok(())
-                })();
-                match result {
-                    Ok(()) => {
+                match read_chunk(&body, chunk_limit) {
+                    Ok((channels, messages)) => {
                         out.channels.extend(channels);
                         out.messages.extend(messages);
                     }
@@ -273,14 +260,57 @@ fn scan(path: &Path, bytes: &[u8], mode: ReadMode) -> Result<Scan, RecordError> 
                 data: data.into_owned(),
             }),
             Record::Metadata(metadata) => match metadata.name.as_str() {
-                META_RECORD => out.meta = Some(metadata.metadata),
-                END_RECORD => out.end = Some(metadata.metadata),
+                META_RECORD => out.meta = Some(metadata.metadata.clone()),
+                END_RECORD => out.end = Some(metadata.metadata.clone()),
                 _ => {}
             },
             _ => {}
         }
     }
     Ok(out)
+}
+
+/// Decompresses one chunk (the body of a chunk record) with its CRC checked before any record
+/// inside is parsed, and returns its channel records and messages.
+#[allow(clippy::type_complexity)]
+fn read_chunk(
+    body: &[u8],
+    limit: usize,
+) -> Result<(Vec<(u16, String)>, Vec<RawMessage>), mcap::McapError> {
+    let mut record = Vec::with_capacity(9 + body.len());
+    record.push(mcap::records::op::CHUNK);
+    record.extend_from_slice(&(body.len() as u64).to_le_bytes());
+    record.extend_from_slice(body);
+    let mut reader = LinearReader::new_with_options(
+        LinearReaderOptions::default()
+            .with_skip_start_magic(true)
+            .with_skip_end_magic(true)
+            .with_prevalidate_chunk_crcs(true)
+            .with_record_length_limit(limit),
+    );
+    let mut remaining = record.as_slice();
+    let mut channels = Vec::new();
+    let mut messages = Vec::new();
+    while let Some(event) = reader.next_event() {
+        match event? {
+            LinearReadEvent::ReadRequest(need) => {
+                let n = need.min(remaining.len());
+                reader.insert(n).copy_from_slice(&remaining[..n]);
+                reader.notify_read(n);
+                remaining = &remaining[n..];
+            }
+            LinearReadEvent::Record { opcode, data } => match parse_record(opcode, data)? {
+                Record::Channel(channel) => channels.push((channel.id, channel.topic)),
+                Record::Message { header, data } => messages.push(RawMessage {
+                    channel_id: header.channel_id,
+                    log_time: header.log_time,
+                    data: data.into_owned(),
+                }),
+                _ => {}
+            },
+        }
+    }
+    Ok((channels, messages))
 }
 
 #[derive(Default)]
@@ -430,17 +460,17 @@ pub fn read_demo_bytes(
     for index in 0..expected_count {
         parts.entry(index).or_default();
     }
-    if let Some(total) = total {
-        if let Some((&index, _)) = parts.range(total..).next() {
-            let detail = format!("episode index {index} beyond the recorded total of {total}");
-            if strict {
-                return Err(RecordError::Corrupt {
-                    path: path_buf,
-                    detail,
-                });
-            }
-            skipped.push(SkipReason::Unreadable { detail });
+    if let Some(total) = total
+        && let Some((&index, _)) = parts.range(total..).next()
+    {
+        let detail = format!("episode index {index} beyond the recorded total of {total}");
+        if strict {
+            return Err(RecordError::Corrupt {
+                path: path_buf,
+                detail,
+            });
         }
+        skipped.push(SkipReason::Unreadable { detail });
     }
 
     let dt = meta.step_duration_ns;
@@ -492,10 +522,11 @@ pub fn read_demo_bytes(
         let window = windows
             .iter()
             .find(|(start, length, _)| time >= *start && time <= start + length * dt);
-        if let Some(&(start, _, position)) = window {
-            if dt > 0 && (time - start) % dt == 0 {
-                frames[position].insert((time - start) / dt, update.to_frame());
-            }
+        if let Some(&(start, _, position)) = window
+            && dt > 0
+            && (time - start) % dt == 0
+        {
+            frames[position].insert((time - start) / dt, update.to_frame());
         }
     }
     for (position, episode_frames) in frames.into_iter().enumerate() {

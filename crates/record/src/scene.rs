@@ -536,15 +536,15 @@ mod tests {
             }
             Some("integer") => {
                 let n = value.as_i64().ok_or(format!("{at}: not an integer"))?;
-                if let Some(min) = schema.get("minimum").and_then(Value::as_i64) {
-                    if n < min {
-                        return Err(format!("{at}: {n} < {min}"));
-                    }
+                if let Some(min) = schema.get("minimum").and_then(Value::as_i64)
+                    && n < min
+                {
+                    return Err(format!("{at}: {n} < {min}"));
                 }
-                if let Some(max) = schema.get("maximum").and_then(Value::as_i64) {
-                    if n > max {
-                        return Err(format!("{at}: {n} > {max}"));
-                    }
+                if let Some(max) = schema.get("maximum").and_then(Value::as_i64)
+                    && n > max
+                {
+                    return Err(format!("{at}: {n} > {max}"));
                 }
             }
             Some("string") => {
@@ -590,7 +590,7 @@ mod tests {
                         Shape::Cylinder {
                             pose: Pose {
                                 position: [0.1, 0.2, 0.3],
-                                orientation: [0.0, 0.707_106_781, 0.0, 0.707_106_781],
+                                orientation: [0.0, 0.6, 0.0, 0.8],
                             },
                             size: [0.1, 0.1, 0.3],
                             bottom_scale: 1.0,
@@ -639,7 +639,7 @@ mod tests {
         );
         assert_eq!(
             value["entities"][1]["cylinders"][0]["pose"]["orientation"]["w"],
-            json!(0.707_106_781)
+            json!(0.8)
         );
     }
 
