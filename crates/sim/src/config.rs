@@ -1,0 +1,381 @@
+use std::path::PathBuf;
+
+use herd_core::RewardKind;
+use serde::{Deserialize, Serialize};
+
+use crate::{SimError, Task};
+
+/// How the action slice is read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ActionMode {
+    /// 4-d `(dx, dy, dz, gripper)` in [-1, 1]: the tool target moves by
+    /// `action_scale` metres per unit, the gripper points down (Fetch).
+    #[default]
+    Cartesian,
+    /// `(dof + 1)`-d: joint target increments of `joint_action_scale` rad per unit, then the
+    /// gripper command. For research use.
+    Joint,
+}
+
+/// Sparse or dense reward, as in config files.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum RewardConfig {
+    /// `-(d > distance_threshold)`.
+    #[default]
+    Sparse,
+    /// `-d` (summed over blocks for Stack).
+    Dense,
+}
+
+impl From<RewardConfig> for RewardKind {
+    fn from(r: RewardConfig) -> Self {
+        match r {
+            RewardConfig::Sparse => RewardKind::Sparse,
+            RewardConfig::Dense => RewardKind::Dense,
+        }
+    }
+}
+
+/// Configuration of an [`crate::ArmEnv`]. Every field has a default (given in its doc), so an
+/// empty TOML table is a valid config (PickAndPlace with the Panda); unknown keys are rejected.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ArmEnvConfig {
+    /// Task to run. Default `pick_place`.
+    pub task: Task,
+    /// Action layout. Default `cartesian`.
+    pub action_mode: ActionMode,
+    /// Reward kind. Default `sparse`.
+    pub reward: RewardConfig,
+    /// Number of blocks of the Stack task (other object tasks use one). Default 2.
+    pub n_blocks: usize,
+    /// Episode limit of the single-object tasks and Reach, in steps. Default 50 (Fetch).
+    pub max_episode_steps: usize,
+    /// Extra steps of the Stack episode per block beyond the first. Default 50.
+    pub extra_steps_per_block: usize,
+    /// Success / sparse-reward distance threshold, metres. Default 0.05 (Fetch).
+    pub distance_threshold: f64,
+    /// The robot description.
+    pub robot: RobotConfig,
+    /// Physics stepping.
+    pub physics: PhysicsConfig,
+    /// Motor gains.
+    pub gains: GainsConfig,
+    /// Table, blocks and puck.
+    pub objects: ObjectsConfig,
+    /// Cartesian controller.
+    pub control: ControlConfig,
+}
+
+impl Default for ArmEnvConfig {
+    fn default() -> Self {
+        ArmEnvConfig {
+            task: Task::PickPlace,
+            action_mode: ActionMode::Cartesian,
+            reward: RewardConfig::Sparse,
+            n_blocks: 2,
+            max_episode_steps: 50,
+            extra_steps_per_block: 50,
+            distance_threshold: 0.05,
+            robot: RobotConfig::default(),
+            physics: PhysicsConfig::default(),
+            gains: GainsConfig::default(),
+            objects: ObjectsConfig::default(),
+            control: ControlConfig::default(),
+        }
+    }
+}
+
+impl ArmEnvConfig {
+    /// The default config of `task`.
+    pub fn for_task(task: Task) -> Self {
+        ArmEnvConfig { task, ..Default::default() }
+    }
+
+    /// Number of objects on the table: 0 for Reach, `n_blocks` for Stack, 1 otherwise.
+    pub fn object_count(&self) -> usize {
+        match self.task {
+            Task::Reach => 0,
+            Task::Stack => self.n_blocks,
+            _ => 1,
+        }
+    }
+
+    /// Episode limit: `max_episode_steps`, plus `extra_steps_per_block` per block beyond the
+    /// first for Stack.
+    pub fn episode_steps(&self) -> usize {
+        match self.task {
+            Task::Stack => {
+                self.max_episode_steps + self.extra_steps_per_block * self.n_blocks.saturating_sub(1)
+            }
+            _ => self.max_episode_steps,
+        }
+    }
+
+    /// Checks value domains.
+    pub fn validate(&self) -> Result<(), SimError> {
+        fn bad(field: &'static str, expected: &str, found: impl ToString) -> SimError {
+            SimError::Config { field, expected: expected.to_string(), found: found.to_string() }
+        }
+        if self.task == Task::Stack && !(1..=6).contains(&self.n_blocks) {
+            return Err(bad("n_blocks", "1..=6", self.n_blocks));
+        }
+        if self.max_episode_steps == 0 {
+            return Err(bad("max_episode_steps", "> 0", 0));
+        }
+        if self.physics.substeps == 0 {
+            return Err(bad("physics.substeps", "> 0", 0));
+        }
+        if self.physics.solver_iterations == 0 {
+            return Err(bad("physics.solver_iterations", "> 0", 0));
+        }
+        if !(self.physics.control_period > 0.0) {
+            return Err(bad("physics.control_period", "> 0", self.physics.control_period));
+        }
+        if !(self.distance_threshold > 0.0) {
+            return Err(bad("distance_threshold", "> 0", self.distance_threshold));
+        }
+        for (field, value) in [
+            ("objects.block_mass", self.objects.block_mass),
+            ("objects.puck_mass", self.objects.puck_mass),
+            ("objects.block_half_size", self.objects.block_half_size),
+            ("gains.arm_stiffness", self.gains.arm_stiffness),
+            ("gains.finger_stiffness", self.gains.finger_stiffness),
+            ("gains.finger_max_force", self.gains.finger_max_force),
+        ] {
+            if !(value > 0.0) {
+                return Err(bad(field, "> 0", value));
+            }
+        }
+        let w = &self.control.workspace_min;
+        let x = &self.control.workspace_max;
+        if (0..3).any(|i| !(w[i] < x[i])) {
+            return Err(bad("control.workspace_min", "< workspace_max on every axis", format!("{w:?} vs {x:?}")));
+        }
+        Ok(())
+    }
+}
+
+/// Which robot, and how it stands in the world.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RobotConfig {
+    /// URDF file. Default `configs/robots/panda.urdf`, relative to the working directory (the
+    /// crate's tests resolve it against the workspace root).
+    pub urdf: PathBuf,
+    /// Arm base link, fixed to the world. Default `panda_link0`.
+    pub base_link: String,
+    /// Tool centre point link (tip of the IK chain). Default `panda_tcp`.
+    pub tip_link: String,
+    /// The two prismatic finger joints (opening = sum of their positions). Default
+    /// `panda_finger_joint1`, `panda_finger_joint2`.
+    pub finger_joints: [String; 2],
+    /// World position of the base link, metres. Default (0, 0, 0.4): the base stands at the
+    /// height of the table top, 0.2 m behind the table's near edge.
+    pub base_position: [f64; 3],
+    /// Posture the IK is regularised toward and the arm starts from before its reset IK.
+    /// Default the Panda's ready pose (0, -0.785, 0, -2.356, 0, 1.571, 0.785).
+    pub rest_posture: Vec<f64>,
+}
+
+impl Default for RobotConfig {
+    fn default() -> Self {
+        RobotConfig {
+            urdf: PathBuf::from("configs/robots/panda.urdf"),
+            base_link: "panda_link0".into(),
+            tip_link: "panda_tcp".into(),
+            finger_joints: ["panda_finger_joint1".into(), "panda_finger_joint2".into()],
+            base_position: [0.0, 0.0, 0.4],
+            rest_posture: vec![0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785],
+        }
+    }
+}
+
+/// Physics stepping.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PhysicsConfig {
+    /// Control period (one env step), seconds. Default 0.04 (25 Hz, as Fetch).
+    pub control_period: f64,
+    /// Physics steps (collision detection + solve) per control step; dt = control_period /
+    /// substeps. Default 2 (dt = 20 ms; see the crate docs for why it is stable).
+    pub substeps: usize,
+    /// rapier solver iterations per physics step; each is a TGS sub-step with its own
+    /// integration (dt / iterations = 6.7 ms by default). Default 3.
+    pub solver_iterations: usize,
+    /// Gravity along world z, m/s². Default -9.81.
+    pub gravity: f64,
+    /// A block faster than this (m/s) marks the physics as diverged. Default 20.
+    pub max_object_speed: f64,
+    /// rapier's length unit (m): scales its contact slop (0.005 units), prediction distance
+    /// and corrective velocity. Default 0.1, the size of the objects handled.
+    pub length_unit: f64,
+    /// Natural frequency (Hz) and damping ratio of the contact constraints' softness (rapier
+    /// defaults 30 Hz and 10, for piles; a firm grasp of light fingers needs stiffer contacts).
+    /// Default 120 Hz and 1.
+    pub contact_frequency: f64,
+    pub contact_damping_ratio: f64,
+}
+
+impl Default for PhysicsConfig {
+    fn default() -> Self {
+        PhysicsConfig {
+            control_period: 0.04,
+            substeps: 2,
+            solver_iterations: 3,
+            gravity: -9.81,
+            max_object_speed: 20.0,
+            length_unit: 0.1,
+            contact_frequency: 120.0,
+            contact_damping_ratio: 1.0,
+        }
+    }
+}
+
+/// Joint motor gains (force-based rapier motors: N m/rad or N/m, and per-velocity damping).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct GainsConfig {
+    /// Arm joint position stiffness, N m/rad. Default 1e4.
+    pub arm_stiffness: f64,
+    /// Arm joint damping, N m s/rad. Default 200.
+    pub arm_damping: f64,
+    /// Torque cap of every arm motor, N m. Default 300. (The URDF efforts are not used: the
+    /// servo's damping term counts toward the cap, and the Panda's 12 N m wrist efforts would
+    /// saturate it during ordinary motions.)
+    pub arm_max_torque: f64,
+    /// Finger position stiffness, N/m. Default 2000.
+    pub finger_stiffness: f64,
+    /// Finger damping, N s/m. Default 20.
+    pub finger_damping: f64,
+    /// Finger force cap, N (the grip force per finger). Default 20.
+    pub finger_max_force: f64,
+}
+
+impl Default for GainsConfig {
+    fn default() -> Self {
+        GainsConfig {
+            arm_stiffness: 1e4,
+            arm_damping: 200.0,
+            arm_max_torque: 300.0,
+            finger_stiffness: 2000.0,
+            finger_damping: 20.0,
+            finger_max_force: 20.0,
+        }
+    }
+}
+
+/// Table, blocks and puck. Lengths in metres, masses in kg, frictions are Coulomb coefficients
+/// (rapier averages the two of a contact).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ObjectsConfig {
+    /// Height of the table top above the floor (z = 0). Default 0.4.
+    pub table_height: f64,
+    /// Table centre x and half extents (x, y) for every task but Slide. Default 0.55, (0.35, 0.45).
+    pub table_center_x: f64,
+    pub table_half_extents: [f64; 2],
+    /// Slide's longer table: centre x and half extents. Default 0.9, (0.7, 0.45).
+    pub slide_table_center_x: f64,
+    pub slide_table_half_extents: [f64; 2],
+    /// Half edge of a block. Default 0.025 (5 cm cubes).
+    pub block_half_size: f64,
+    /// Block mass. Default 0.1 (a 5 cm cube of hard wood).
+    pub block_mass: f64,
+    /// Block friction. Default 1.0.
+    pub block_friction: f64,
+    /// Table friction. Default 0.5.
+    pub table_friction: f64,
+    /// Finger pad friction. Default 1.0.
+    pub finger_friction: f64,
+    /// Slide puck: radius, half height, mass and friction. Default 0.025, 0.02, 0.1, 0.1.
+    pub puck_radius: f64,
+    pub puck_half_height: f64,
+    pub puck_mass: f64,
+    pub puck_friction: f64,
+    /// Friction of Slide's table. Default 0.1.
+    pub slide_table_friction: f64,
+    /// Minimum distance between a new object and the tool (xy), and between blocks. Default 0.1.
+    pub min_object_distance: f64,
+}
+
+impl Default for ObjectsConfig {
+    fn default() -> Self {
+        ObjectsConfig {
+            table_height: 0.4,
+            table_center_x: 0.55,
+            table_half_extents: [0.35, 0.45],
+            slide_table_center_x: 0.9,
+            slide_table_half_extents: [0.7, 0.45],
+            block_half_size: 0.025,
+            block_mass: 0.1,
+            block_friction: 1.0,
+            table_friction: 0.5,
+            finger_friction: 1.0,
+            puck_radius: 0.025,
+            puck_half_height: 0.02,
+            puck_mass: 0.1,
+            puck_friction: 0.1,
+            slide_table_friction: 0.1,
+            min_object_distance: 0.1,
+        }
+    }
+}
+
+/// The Cartesian controller. Positions are in the world frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ControlConfig {
+    /// Tool displacement per unit action, metres. Default 0.05 (Fetch).
+    pub action_scale: f64,
+    /// Joint increment per unit action in joint mode, rad. Default 0.05.
+    pub joint_action_scale: f64,
+    /// Tool target box. Default x 0.25..0.8, y -0.35..0.35, z 0.412..0.9 (12 mm above the
+    /// table, where the fingertips clear it by 3 mm).
+    pub workspace_min: [f64; 3],
+    pub workspace_max: [f64; 3],
+    /// Largest distance the commanded tool target may lead the measured tool, metres
+    /// (anti wind-up when the hand is blocked). Default 0.08.
+    pub max_lead: f64,
+    /// Tool x, y and base height (before `gripper_extra_height`) at reset for every task but
+    /// Slide. Default (0.5, 0, table + 0.03).
+    pub home: [f64; 3],
+    /// Slide's tool start. Default (0.4, 0, table + 0.03).
+    pub slide_home: [f64; 3],
+    /// Rotation of the pointing-down tool about the vertical: its x axis is
+    /// (cos yaw, sin yaw, 0), rad. Default 0 (the Panda's fingers then close along world y).
+    pub tool_yaw: f64,
+}
+
+impl Default for ControlConfig {
+    fn default() -> Self {
+        ControlConfig {
+            action_scale: 0.05,
+            joint_action_scale: 0.05,
+            workspace_min: [0.25, -0.35, 0.412],
+            workspace_max: [0.8, 0.35, 0.9],
+            max_lead: 0.08,
+            home: [0.5, 0.0, 0.43],
+            slide_home: [0.4, 0.0, 0.43],
+            tool_yaw: 0.0,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn empty_toml_is_default_and_unknown_keys_fail() {
+        let c: ArmEnvConfig = toml::from_str("").unwrap();
+        assert_eq!(c, ArmEnvConfig::default());
+        let c: ArmEnvConfig = toml::from_str("task = \"stack\"\nn_blocks = 3\n[gains]\narm_stiffness = 5000.0\n").unwrap();
+        assert_eq!(c.task, Task::Stack);
+        assert_eq!(c.episode_steps(), 150);
+        let err = toml::from_str::<ArmEnvConfig>("[gains]\narm_stifness = 1.0\n").unwrap_err();
+        assert!(err.to_string().contains("arm_stifness"), "{err}");
+    }
+}

@@ -1,0 +1,246 @@
+//! Loading the robot URDF into the physics world: validation first (the rapier loader panics
+//! on dangling link names), then a fixed-base multibody with force-based joint motors.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use rapier3d::glamx::EulerRot;
+use rapier3d::prelude::*;
+use rapier3d_urdf::urdf_rs::{self, JointType};
+use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
+
+use crate::{GainsConfig, ObjectsConfig, RobotConfig, SimError};
+
+/// Where the arm lives in the physics world.
+#[derive(Debug, Clone)]
+pub(crate) struct ArmHandles {
+    /// Handle of any joint of the arm multibody (to look the multibody up).
+    pub multibody: MultibodyJointHandle,
+    /// Multibody link ids of the arm joints, in chain order.
+    pub arm_links: Vec<usize>,
+    /// Multibody link ids of the two fingers.
+    pub finger_links: [usize; 2],
+    /// Upper limits of the finger joints, metres.
+    pub finger_upper: [f64; 2],
+    /// The body the tool centre point is fixed to, and the TCP pose in that body's frame.
+    pub tool_body: RigidBodyHandle,
+    pub tool_offset: Pose,
+    /// Every link body with its URDF link name (for rendering), in URDF order.
+    pub link_bodies: Vec<(String, RigidBodyHandle)>,
+}
+
+/// Reads and checks the URDF: a parseable document, every joint naming defined links, each link
+/// with at most one parent joint and no loops, and the named base, tip and finger elements.
+pub(crate) fn read_urdf(path: &Path, config: &RobotConfig) -> Result<urdf_rs::Robot, SimError> {
+    let text = std::fs::read_to_string(path).map_err(|source| SimError::Io { path: path.to_path_buf(), source })?;
+    let robot = urdf_rs::read_from_string(&text)
+        .map_err(|e| SimError::Urdf { path: path.to_path_buf(), message: e.to_string() })?;
+    let link_names: BTreeMap<&str, usize> = robot.links.iter().enumerate().map(|(i, l)| (l.name.as_str(), i)).collect();
+    let mut parent_of: BTreeMap<&str, &str> = BTreeMap::new();
+    for joint in &robot.joints {
+        for (role, link) in [("parent", &joint.parent.link), ("child", &joint.child.link)] {
+            if !link_names.contains_key(link.as_str()) {
+                return Err(SimError::MissingLink {
+                    path: path.to_path_buf(),
+                    joint: joint.name.clone(),
+                    role,
+                    link: link.clone(),
+                });
+            }
+        }
+        if let Some(previous) = parent_of.insert(joint.child.link.as_str(), joint.name.as_str()) {
+            return Err(SimError::NonSerial {
+                path: path.to_path_buf(),
+                detail: format!(
+                    "link `{}` has two parent joints, `{previous}` and `{}`",
+                    joint.child.link, joint.name
+                ),
+            });
+        }
+    }
+    // Walking up from any link must reach a root within `links` steps.
+    for link in &robot.links {
+        let mut current = link.name.as_str();
+        for _ in 0..=robot.links.len() {
+            match parent_of.get(current) {
+                None => break,
+                Some(joint) => {
+                    current = robot.joints.iter().find(|j| j.name == *joint).map(|j| j.parent.link.as_str()).unwrap_or("");
+                }
+            }
+            if current == link.name {
+                return Err(SimError::NonSerial {
+                    path: path.to_path_buf(),
+                    detail: format!("link `{}` is part of a kinematic loop", link.name),
+                });
+            }
+        }
+    }
+    for (what, name) in [("base link", &config.base_link), ("tip link", &config.tip_link)] {
+        if !link_names.contains_key(name.as_str()) {
+            return Err(SimError::MissingElement { path: path.to_path_buf(), what, name: name.clone() });
+        }
+    }
+    for name in &config.finger_joints {
+        let joint = robot.joints.iter().find(|j| &j.name == name).ok_or_else(|| SimError::MissingElement {
+            path: path.to_path_buf(),
+            what: "finger joint",
+            name: name.clone(),
+        })?;
+        if joint.joint_type != JointType::Prismatic {
+            return Err(SimError::BadJoint {
+                path: path.to_path_buf(),
+                joint: name.clone(),
+                expected: "a prismatic finger joint".into(),
+                found: format!("{:?}", joint.joint_type),
+            });
+        }
+    }
+    Ok(robot)
+}
+
+/// URDF `<origin>` as a rapier pose (fixed-axis roll, pitch, yaw).
+pub(crate) fn urdf_pose(origin: &urdf_rs::Pose) -> Pose {
+    Pose::from_parts(
+        Vector::new(origin.xyz[0] as f32, origin.xyz[1] as f32, origin.xyz[2] as f32),
+        Rotation::from_euler(EulerRot::ZYX, origin.rpy[2] as f32, origin.rpy[1] as f32, origin.rpy[0] as f32),
+    )
+}
+
+/// Inserts the robot into `world` with its base fixed at `config.base_position`, force-based
+/// position motors on the arm joints (`arm_joints`, chain order) and fingers, no self-contacts.
+pub(crate) fn insert_robot(
+    world: &mut PhysicsWorld,
+    path: &Path,
+    robot: &urdf_rs::Robot,
+    config: &RobotConfig,
+    arm_joints: &[String],
+    gains: &GainsConfig,
+    objects: &ObjectsConfig,
+) -> Result<ArmHandles, SimError> {
+    let b = config.base_position;
+    let options = UrdfLoaderOptions {
+        make_roots_fixed: true,
+        enable_joint_collisions: false,
+        shift: Pose::from_translation(Vector::new(b[0] as f32, b[1] as f32, b[2] as f32)),
+        rigid_body_blueprint: RigidBodyBuilder::dynamic().can_sleep(false),
+        collider_blueprint: ColliderBuilder::default().density(0.0).friction(objects.finger_friction as f32),
+        ..Default::default()
+    };
+    let mesh_dir: PathBuf = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    let urdf_robot = UrdfRobot::from_robot(robot, options, &mesh_dir);
+    let link_index: Vec<usize> = urdf_robot.links.iter().map(|l| l.urdf_link_index).collect();
+    let joint_index: Vec<usize> = urdf_robot.joints.iter().map(|j| j.urdf_joint_index).collect();
+    let handles = urdf_robot.insert_using_multibody_joints(
+        &mut world.bodies,
+        &mut world.colliders,
+        &mut world.multibody_joints,
+        UrdfMultibodyOptions::DISABLE_SELF_CONTACTS,
+    );
+    let link_bodies: Vec<(String, RigidBodyHandle)> = handles
+        .links
+        .iter()
+        .zip(&link_index)
+        .map(|(h, &i)| (robot.links[i].name.clone(), h.body))
+        .collect();
+    let mut joint_handles: BTreeMap<&str, MultibodyJointHandle> = BTreeMap::new();
+    for (h, &i) in handles.joints.iter().zip(&joint_index) {
+        if let Some(joint) = h.joint {
+            joint_handles.insert(robot.joints[i].name.as_str(), joint);
+        }
+    }
+    let lookup = |name: &str| -> Result<(MultibodyJointHandle, usize), SimError> {
+        let handle = *joint_handles.get(name).ok_or_else(|| SimError::MissingElement {
+            path: path.to_path_buf(),
+            what: "movable joint in the physics model",
+            name: name.to_string(),
+        })?;
+        let (_, link) = world.multibody_joints.get(handle).ok_or_else(|| SimError::MissingElement {
+            path: path.to_path_buf(),
+            what: "multibody joint",
+            name: name.to_string(),
+        })?;
+        Ok((handle, link))
+    };
+    let mut arm_links = Vec::with_capacity(arm_joints.len());
+    let mut multibody = None;
+    for name in arm_joints {
+        let (handle, link) = lookup(name)?;
+        multibody.get_or_insert(handle);
+        arm_links.push(link);
+    }
+    let multibody = multibody.ok_or_else(|| SimError::MissingElement {
+        path: path.to_path_buf(),
+        what: "arm joint",
+        name: "(the chain has none)".into(),
+    })?;
+    let (_, finger0) = lookup(&config.finger_joints[0])?;
+    let (_, finger1) = lookup(&config.finger_joints[1])?;
+    let finger_upper = [0, 1].map(|i| {
+        robot.joints.iter().find(|j| j.name == config.finger_joints[i]).map(|j| j.limit.upper).unwrap_or(0.0)
+    });
+
+    // Motors. Limits are already set by the loader from the URDF.
+    {
+        let (mb, _) = world.multibody_joints.get_mut(multibody).expect("multibody inserted above");
+        for &link in &arm_links {
+            let data = &mut mb.link_mut(link).expect("arm link").joint.data;
+            let axis = JointAxis::AngX;
+            data.set_motor_model(axis, MotorModel::ForceBased);
+            data.set_motor_position(axis, 0.0, gains.arm_stiffness as f32, gains.arm_damping as f32);
+            data.set_motor_max_force(axis, gains.arm_max_torque as f32);
+        }
+        for &link in &[finger0, finger1] {
+            let data = &mut mb.link_mut(link).expect("finger link").joint.data;
+            let axis = JointAxis::LinX;
+            data.set_motor_model(axis, MotorModel::ForceBased);
+            data.set_motor_position(axis, 0.0, gains.finger_stiffness as f32, gains.finger_damping as f32);
+            data.set_motor_max_force(axis, gains.finger_max_force as f32);
+        }
+        // The second finger mirrors the first (URDF `<mimic>`, which the loader ignores): without
+        // the coupling, two force-capped fingers let a held block float along the closing axis.
+        mb.add_dof_coupling(MultibodyDofCoupling {
+            link1: finger0,
+            dof1: 0,
+            axis1: 0,
+            link2: finger1,
+            dof2: 0,
+            axis2: 0,
+            coeff: 1.0,
+            offset: 0.0,
+        });
+    }
+
+    // The tool centre point: walk up from the tip link through fixed joints to a link with a body.
+    let mut offset = Pose::IDENTITY;
+    let mut link = config.tip_link.clone();
+    let tool_body = loop {
+        if let Some((_, body)) = link_bodies.iter().find(|(n, _)| *n == link) {
+            break *body;
+        }
+        let joint = robot.joints.iter().find(|j| j.child.link == link).ok_or_else(|| SimError::MissingElement {
+            path: path.to_path_buf(),
+            what: "parent joint with a body for the tip link",
+            name: link.clone(),
+        })?;
+        if joint.joint_type != JointType::Fixed {
+            return Err(SimError::BadJoint {
+                path: path.to_path_buf(),
+                joint: joint.name.clone(),
+                expected: "a fixed joint between the tip link and its nearest link with a body".into(),
+                found: format!("{:?}", joint.joint_type),
+            });
+        }
+        offset = urdf_pose(&joint.origin) * offset;
+        link = joint.parent.link.clone();
+    };
+    Ok(ArmHandles {
+        multibody,
+        arm_links,
+        finger_links: [finger0, finger1],
+        finger_upper,
+        tool_body,
+        tool_offset: offset,
+        link_bodies,
+    })
+}
