@@ -70,6 +70,71 @@ pub struct SceneFrame {
     pub entities: Vec<SceneEntity>,
 }
 
+impl Pose {
+    /// `local` (a point in this pose's frame) in the parent frame.
+    pub fn transform_point(&self, local: [f64; 3]) -> [f64; 3] {
+        let [x, y, z, w] = self.orientation;
+        let u = [x, y, z];
+        let cross = |a: [f64; 3], b: [f64; 3]| {
+            [
+                a[1] * b[2] - a[2] * b[1],
+                a[2] * b[0] - a[0] * b[2],
+                a[0] * b[1] - a[1] * b[0],
+            ]
+        };
+        // v' = v + 2 w (u x v) + 2 u x (u x v), for a unit quaternion (u, w).
+        let uv = cross(u, local);
+        let uuv = cross(u, uv);
+        let mut out = [0.0; 3];
+        for i in 0..3 {
+            out[i] = self.position[i] + local[i] + 2.0 * (w * uv[i] + uuv[i]);
+        }
+        out
+    }
+}
+
+impl Shape {
+    /// A capsule about the local z axis of `pose` (Foxglove has no capsule primitive): a
+    /// cylinder of height `2 half_height` and two spheres of `radius` capping it.
+    pub fn capsule(pose: Pose, radius: f64, half_height: f64, color: [f32; 4]) -> [Shape; 3] {
+        let diameter = 2.0 * radius;
+        let cap = |z: f64| Shape::Sphere {
+            pose: Pose {
+                position: pose.transform_point([0.0, 0.0, z]),
+                orientation: pose.orientation,
+            },
+            size: [diameter; 3],
+            color,
+        };
+        [
+            Shape::Cylinder {
+                pose,
+                size: [diameter, diameter, 2.0 * half_height],
+                bottom_scale: 1.0,
+                top_scale: 1.0,
+                color,
+            },
+            cap(half_height),
+            cap(-half_height),
+        ]
+    }
+}
+
+impl SceneFrame {
+    /// Adds `shape` to the entity `id` (created in `frame_id` at the end of the list if it
+    /// does not exist yet), so a flat list of named shapes becomes one entity per name.
+    pub fn add(&mut self, id: &str, frame_id: &str, shape: Shape) {
+        match self.entities.iter_mut().find(|e| e.id == id) {
+            Some(entity) => entity.shapes.push(shape),
+            None => self.entities.push(SceneEntity {
+                id: id.to_string(),
+                frame_id: frame_id.to_string(),
+                shapes: vec![shape],
+            }),
+        }
+    }
+}
+
 // ---- Foxglove's JSON shapes -------------------------------------------------------------
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -651,6 +716,46 @@ mod tests {
         let size = cube.remove("size").unwrap();
         cube.insert("scale".into(), size);
         assert!(validate(&value, &scene_update_schema(), "SceneUpdate").is_err());
+    }
+
+    #[test]
+    fn capsule_caps_sit_on_the_rotated_axis() {
+        // A quarter turn about y takes local z to world x.
+        let half = std::f64::consts::FRAC_1_SQRT_2;
+        let pose = Pose {
+            position: [1.0, 2.0, 3.0],
+            orientation: [0.0, half, 0.0, half],
+        };
+        let [cylinder, top, bottom] = Shape::capsule(pose, 0.05, 0.2, [1.0; 4]);
+        assert!(matches!(cylinder, Shape::Cylinder { size, .. } if size == [0.1, 0.1, 0.4]));
+        let centre = |shape: &Shape| match shape {
+            Shape::Sphere { pose, .. } => pose.position,
+            _ => panic!("cap is not a sphere"),
+        };
+        for (cap, sign) in [(&top, 1.0), (&bottom, -1.0)] {
+            let p = centre(cap);
+            let expected = [1.0 + sign * 0.2, 2.0, 3.0];
+            for i in 0..3 {
+                assert!((p[i] - expected[i]).abs() < 1e-12, "{p:?} vs {expected:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn add_groups_named_shapes_into_entities() {
+        let mut frame = SceneFrame::default();
+        let cube = Shape::Cube {
+            pose: Pose::default(),
+            size: [0.1; 3],
+            color: [1.0; 4],
+        };
+        frame.add("link1", "world", cube.clone());
+        frame.add("table", "world", cube.clone());
+        frame.add("link1", "world", cube.clone());
+        assert_eq!(frame.entities.len(), 2);
+        assert_eq!(frame.entities[0].id, "link1");
+        assert_eq!(frame.entities[0].shapes.len(), 2);
+        assert_eq!(frame.entities[1].shapes, vec![cube]);
     }
 
     #[test]
