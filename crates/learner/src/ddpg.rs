@@ -371,6 +371,10 @@ impl Ddpg {
     pub fn updates(&self) -> u64 {
         self.updates
     }
+    /// Both normalisers at once (observation, goal).
+    pub fn normalizers_mut(&mut self) -> (&mut Normalizer, &mut Normalizer) {
+        (&mut self.obs_norm, &mut self.goal_norm)
+    }
     pub fn obs_normalizer_mut(&mut self) -> &mut Normalizer {
         &mut self.obs_norm
     }
@@ -630,6 +634,16 @@ impl Ddpg {
             );
         }
         Ok((stats, actor_due))
+    }
+
+    /// Switches Nair et al.'s behaviour cloning (and Q-filter) on or off.
+    pub fn set_behaviour_cloning(&mut self, bc: Option<BehaviourCloning>) {
+        self.config.behaviour_cloning = bc;
+    }
+
+    /// Sets Zuo et al.'s supervised critic loss (active only in updates that ask for it).
+    pub fn set_supervised_critic(&mut self, sup: Option<SupervisedCritic>) {
+        self.config.supervised_critic = sup;
     }
 
     /// Computes the losses and gradients of an update without applying them (diagnostics and

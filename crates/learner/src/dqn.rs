@@ -131,6 +131,10 @@ impl Dqn {
     pub fn config(&self) -> &DqnConfig {
         &self.config
     }
+    /// Both normalisers at once (observation, goal).
+    pub fn normalizers_mut(&mut self) -> (&mut Normalizer, &mut Normalizer) {
+        (&mut self.obs_norm, &mut self.goal_norm)
+    }
     pub fn obs_normalizer_mut(&mut self) -> &mut Normalizer {
         &mut self.obs_norm
     }

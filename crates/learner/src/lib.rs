@@ -24,6 +24,7 @@
 //! averaging — the normaliser's sums can still be merged).
 
 mod adam;
+pub mod bench;
 pub mod ddpg;
 pub mod dqn;
 mod error;

@@ -1,0 +1,225 @@
+//! The learner behind a run, continuous (DDPG/TD3) or discrete (DQN), and its exploration.
+
+use herd_core::{ActionSpace, Batch, EnvSpec};
+use herd_learner::{Ddpg, DdpgConfig, Dqn, DqnConfig, NormSettings, Normalizer, TdLoss, Td3Options, TensorMap};
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+
+use crate::config::{AlgoConfig, Exploration, NoiseKind, TargetUpdate};
+use crate::RunError;
+
+/// Figures of one update, common to both learners.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct StepStats {
+    pub critic_loss: f32,
+    pub actor_loss: Option<f32>,
+    pub bc_loss: Option<f32>,
+    pub q_filter_accept: Option<f32>,
+    pub supervised_loss: Option<f32>,
+    pub mean_q: f32,
+}
+
+/// A learner.
+#[derive(Debug, Clone)]
+pub enum Agent {
+    Ddpg { learner: Box<Ddpg>, target_update: TargetUpdate },
+    Dqn(Box<Dqn>),
+}
+
+fn discount(gamma: Option<f32>, spec: &EnvSpec) -> f32 {
+    gamma.unwrap_or(1.0 - 1.0 / spec.max_episode_steps as f32)
+}
+
+impl Agent {
+    /// Builds the learner the config asks for, sized for `spec`.
+    pub fn new(algo: &AlgoConfig, spec: &EnvSpec, batch_size: usize, threads: usize, seed: u64) -> Result<Self, RunError> {
+        match (algo, spec.action) {
+            (
+                AlgoConfig::Ddpg {
+                    hidden,
+                    actor_lr,
+                    critic_lr,
+                    gamma,
+                    polyak,
+                    target_update,
+                    action_l2,
+                    clip_target,
+                    normalize,
+                    td3,
+                },
+                ActionSpace::Continuous { dim, max_u },
+            ) => {
+                let gamma = discount(*gamma, spec);
+                let config = DdpgConfig {
+                    observation_dim: spec.observation_dim,
+                    goal_dim: spec.goal_dim,
+                    action_dim: dim,
+                    hidden: hidden.clone(),
+                    actor_lr: *actor_lr,
+                    critic_lr: *critic_lr,
+                    gamma,
+                    polyak: *polyak,
+                    action_l2: *action_l2,
+                    target_clip: clip_target.then(|| (-1.0 / (1.0 - gamma), 0.0)),
+                    max_u,
+                    norm: NormSettings { enabled: *normalize, ..NormSettings::default() },
+                    td3: td3.then(Td3Options::default),
+                    behaviour_cloning: None,
+                    supervised_critic: None,
+                    batch_capacity: batch_size,
+                    threads,
+                    seed,
+                };
+                Ok(Agent::Ddpg { learner: Box::new(Ddpg::new(config)?), target_update: *target_update })
+            }
+            (AlgoConfig::Dqn { hidden, lr, gamma, polyak, double_dqn, huber, clip_target, normalize }, ActionSpace::Discrete { n }) => {
+                let gamma = discount(*gamma, spec);
+                let config = DqnConfig {
+                    observation_dim: spec.observation_dim,
+                    goal_dim: spec.goal_dim,
+                    n_actions: n,
+                    hidden: hidden.clone(),
+                    lr: *lr,
+                    gamma,
+                    polyak: *polyak,
+                    double_dqn: *double_dqn,
+                    loss: if *huber { TdLoss::Huber } else { TdLoss::MeanSquared },
+                    target_clip: clip_target.then(|| (-1.0 / (1.0 - gamma), 0.0)),
+                    norm: NormSettings { enabled: *normalize, ..NormSettings::default() },
+                    batch_capacity: batch_size,
+                    threads,
+                    seed,
+                };
+                Ok(Agent::Dqn(Box::new(Dqn::new(config)?)))
+            }
+            _ => Err(RunError::Env(format!("algorithm does not fit the action space of `{}`", spec.name))),
+        }
+    }
+
+    /// Deterministic actions for `rows` envs; `q` receives Q(s, π(s)) (or max Q) per row.
+    pub fn act(&mut self, observations: &[f32], goals: &[f32], rows: usize, actions: &mut [f32], q: Option<&mut [f32]>) {
+        match self {
+            Agent::Ddpg { learner, .. } => learner.act(observations, goals, rows, actions, q),
+            Agent::Dqn(dqn) => dqn.act(observations, goals, rows, actions, q),
+        }
+    }
+
+    pub fn update(&mut self, batch: &Batch, supervised_active: bool) -> Result<StepStats, herd_learner::LearnerError> {
+        match self {
+            Agent::Ddpg { learner, target_update } => {
+                let s = learner.update(batch, supervised_active)?;
+                if *target_update == TargetUpdate::Update {
+                    learner.update_target();
+                }
+                let has_demo = batch.is_demo.iter().any(|d| *d);
+                let bc = learner.config().behaviour_cloning.is_some();
+                Ok(StepStats {
+                    critic_loss: s.critic_loss,
+                    actor_loss: s.actor_loss,
+                    bc_loss: (bc && has_demo).then_some(s.bc_loss),
+                    q_filter_accept: s.q_filter_accept,
+                    supervised_loss: (supervised_active && learner.config().supervised_critic.is_some()).then_some(s.supervised_loss),
+                    mean_q: s.mean_q,
+                })
+            }
+            Agent::Dqn(dqn) => {
+                let s = dqn.update(batch)?;
+                Ok(StepStats { critic_loss: s.loss, mean_q: s.mean_q, ..Default::default() })
+            }
+        }
+    }
+
+    /// The once-per-cycle target update (no-op when targets move every update).
+    pub fn end_of_cycle(&mut self) {
+        match self {
+            Agent::Ddpg { learner, target_update } => {
+                if *target_update == TargetUpdate::Cycle {
+                    learner.update_target()
+                }
+            }
+            Agent::Dqn(dqn) => dqn.update_target(),
+        }
+    }
+
+    pub fn normalizers_mut(&mut self) -> (&mut Normalizer, &mut Normalizer) {
+        match self {
+            Agent::Ddpg { learner, .. } => learner.normalizers_mut(),
+            Agent::Dqn(dqn) => dqn.normalizers_mut(),
+        }
+    }
+
+    pub fn export_tensors(&self) -> TensorMap {
+        match self {
+            Agent::Ddpg { learner, .. } => learner.export_tensors(),
+            Agent::Dqn(dqn) => dqn.export_tensors(),
+        }
+    }
+
+    pub fn import_tensors(&mut self, map: &TensorMap) -> Result<(), herd_learner::LearnerError> {
+        match self {
+            Agent::Ddpg { learner, .. } => learner.import_tensors(map),
+            Agent::Dqn(dqn) => dqn.import_tensors(map),
+        }
+    }
+}
+
+/// Per-environment exploration state (the OU process needs memory).
+#[derive(Debug, Clone)]
+pub struct Explorer {
+    settings: Exploration,
+    action: ActionSpace,
+    ou_state: Vec<f32>,
+}
+
+impl Explorer {
+    pub fn new(settings: &Exploration, action: ActionSpace) -> Self {
+        Explorer { settings: settings.clone(), action, ou_state: vec![0.0; action.slice_len()] }
+    }
+
+    /// Resets the noise process at the start of an episode.
+    pub fn reset(&mut self) {
+        self.ou_state.fill(0.0);
+    }
+
+    /// Uniform random action.
+    pub fn random_action(&self, rng: &mut ChaCha8Rng, action: &mut [f32]) {
+        match self.action {
+            ActionSpace::Continuous { max_u, .. } => action.iter_mut().for_each(|a| *a = rng.random_range(-max_u..=max_u)),
+            ActionSpace::Discrete { n } => action[0] = rng.random_range(0..n) as f32,
+        }
+    }
+
+    /// Turns a deterministic action into an exploratory one, in place.
+    ///
+    /// Continuous: `a + noise`, clipped to `±max_u`, then with probability `random_eps` a
+    /// uniform random action (reference). Discrete: ε-greedy with `ε = random_eps`.
+    pub fn explore(&mut self, rng: &mut ChaCha8Rng, action: &mut [f32]) {
+        match self.action {
+            ActionSpace::Continuous { max_u, .. } => {
+                let s = &self.settings;
+                for (k, a) in action.iter_mut().enumerate() {
+                    let n: f32 = StandardNormal.sample(rng);
+                    let noise = match s.noise {
+                        NoiseKind::Gaussian => s.noise_eps * max_u * n,
+                        NoiseKind::Ou => {
+                            // dx = θ (0 − x) dt + σ √dt N(0, 1), dt = 1 step.
+                            let x = &mut self.ou_state[k];
+                            *x += -s.ou_theta * *x + s.noise_eps * n;
+                            *x * max_u
+                        }
+                    };
+                    *a = (*a + noise).clamp(-max_u, max_u);
+                }
+                if rng.random::<f32>() < s.random_eps {
+                    self.random_action(rng, action);
+                }
+            }
+            ActionSpace::Discrete { .. } => {
+                if rng.random::<f32>() < self.settings.random_eps {
+                    self.random_action(rng, action);
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,412 @@
+//! Experiment configuration: plain structs loaded from `configs/*.toml`, unknown keys
+//! rejected. Every field documents its unit and where its default comes from.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::RunError;
+
+/// A whole experiment.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainConfig {
+    pub env: EnvConfig,
+    pub algo: AlgoConfig,
+    #[serde(default)]
+    pub her: HerSettings,
+    #[serde(default)]
+    pub exploration: Exploration,
+    #[serde(default)]
+    pub training: Training,
+}
+
+/// Which environment, with its parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum EnvConfig {
+    /// Gymnasium Pendulum-v1.
+    Pendulum,
+    /// Bit flipping with `n` bits.
+    BitFlip { n: usize },
+    /// The 2-D driving track (Zuo et al.'s testbed stand-in), `max_steps` per episode.
+    Driving {
+        #[serde(default = "default_driving_steps")]
+        max_steps: usize,
+    },
+}
+
+fn default_driving_steps() -> usize {
+    1000
+}
+
+/// The learner and its hyperparameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum AlgoConfig {
+    /// DDPG (optionally TD3) for continuous actions.
+    Ddpg {
+        /// Hidden widths [256, 256, 256] (reference).
+        #[serde(default = "default_hidden")]
+        hidden: Vec<usize>,
+        /// Actor Adam learning rate [1e-3].
+        #[serde(default = "default_lr")]
+        actor_lr: f32,
+        /// Critic Adam learning rate [1e-3].
+        #[serde(default = "default_lr")]
+        critic_lr: f32,
+        /// Discount; default `1 − 1/T` with T the episode length (reference).
+        gamma: Option<f32>,
+        /// Target update factor [0.95 per cycle] (reference).
+        #[serde(default = "default_polyak")]
+        polyak: f32,
+        /// When the targets move [cycle] (reference); `update` for SB3-style soft updates.
+        #[serde(default)]
+        target_update: TargetUpdate,
+        /// Weight of `mean (π/max_u)²` in the actor loss [1.0] (reference).
+        #[serde(default = "default_action_l2")]
+        action_l2: f32,
+        /// Clip the critic target to `[−1/(1−γ), 0]` [true] (reference, sparse rewards).
+        #[serde(default = "yes")]
+        clip_target: bool,
+        /// Normalise inputs [true] (reference); false only clips at ±200.
+        #[serde(default = "yes")]
+        normalize: bool,
+        /// Use TD3's twin critics, target smoothing and delayed actor [false].
+        #[serde(default)]
+        td3: bool,
+    },
+    /// DQN for discrete actions.
+    Dqn {
+        /// Hidden widths [256] (HER paper's bit-flipping network).
+        #[serde(default = "default_dqn_hidden")]
+        hidden: Vec<usize>,
+        /// Adam learning rate [1e-3].
+        #[serde(default = "default_lr")]
+        lr: f32,
+        /// Discount; default `1 − 1/T`.
+        gamma: Option<f32>,
+        /// Target update factor per cycle [0.95].
+        #[serde(default = "default_polyak")]
+        polyak: f32,
+        /// Double DQN [true].
+        #[serde(default = "yes")]
+        double_dqn: bool,
+        /// Huber loss instead of squared error [true].
+        #[serde(default = "yes")]
+        huber: bool,
+        /// Clip the target to `[−1/(1−γ), 0]` [true].
+        #[serde(default = "yes")]
+        clip_target: bool,
+        /// Normalise inputs [true].
+        #[serde(default = "yes")]
+        normalize: bool,
+    },
+}
+
+/// When target networks are moved toward the main networks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum TargetUpdate {
+    /// Once per cycle, after the cycle's updates (reference).
+    #[default]
+    Cycle,
+    /// After every update.
+    Update,
+}
+
+fn default_hidden() -> Vec<usize> {
+    vec![256, 256, 256]
+}
+fn default_dqn_hidden() -> Vec<usize> {
+    vec![256]
+}
+fn default_lr() -> f32 {
+    1e-3
+}
+fn default_polyak() -> f32 {
+    0.95
+}
+fn default_action_l2() -> f32 {
+    1.0
+}
+fn yes() -> bool {
+    true
+}
+
+/// Hindsight relabelling.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HerSettings {
+    /// `future` (reference), `final`, `episode` or `none`.
+    #[serde(default = "default_strategy")]
+    pub strategy: Strategy,
+    /// Relabelled goals per real goal: relabel probability `1 − 1/(1 + k)` [4].
+    #[serde(default = "default_replay_k")]
+    pub replay_k: f32,
+    /// Relabel only episodes whose achieved goal moved more than this (m); seed 002's option.
+    #[serde(default)]
+    pub relabel_only_if_moved: Option<f32>,
+}
+
+impl Default for HerSettings {
+    fn default() -> Self {
+        HerSettings { strategy: default_strategy(), replay_k: default_replay_k(), relabel_only_if_moved: None }
+    }
+}
+
+fn default_strategy() -> Strategy {
+    Strategy::Future
+}
+fn default_replay_k() -> f32 {
+    4.0
+}
+
+/// HER goal strategy names of the config.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Strategy {
+    Future,
+    Final,
+    Episode,
+    None,
+}
+
+/// Exploration during training rollouts (evaluation is always noise-free).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Exploration {
+    /// `gaussian` (reference) or `ou` (Ornstein–Uhlenbeck).
+    #[serde(default)]
+    pub noise: NoiseKind,
+    /// Noise scale as a fraction of `max_u` [0.2] (reference `noise_eps`; OU's σ).
+    #[serde(default = "default_noise_eps")]
+    pub noise_eps: f32,
+    /// Probability of a uniform random action [0.3] (reference `random_eps`; DQN's ε).
+    #[serde(default = "default_random_eps")]
+    pub random_eps: f32,
+    /// OU mean-reversion rate θ [0.15].
+    #[serde(default = "default_ou_theta")]
+    pub ou_theta: f32,
+    /// Uniform random actions for the first `warmup_steps` environment steps [0].
+    #[serde(default)]
+    pub warmup_steps: u64,
+}
+
+impl Default for Exploration {
+    fn default() -> Self {
+        Exploration {
+            noise: NoiseKind::Gaussian,
+            noise_eps: default_noise_eps(),
+            random_eps: default_random_eps(),
+            ou_theta: default_ou_theta(),
+            warmup_steps: 0,
+        }
+    }
+}
+
+fn default_noise_eps() -> f32 {
+    0.2
+}
+fn default_random_eps() -> f32 {
+    0.3
+}
+fn default_ou_theta() -> f32 {
+    0.15
+}
+
+/// Exploration noise process.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum NoiseKind {
+    #[default]
+    Gaussian,
+    Ou,
+}
+
+/// Epoch / cycle / batch accounting (reference loop).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Training {
+    /// Epochs [50].
+    #[serde(default = "default_epochs")]
+    pub n_epochs: usize,
+    /// Cycles per epoch [50].
+    #[serde(default = "default_cycles")]
+    pub n_cycles: usize,
+    /// Parallel environments; each cycle collects `rollouts_per_env` episodes from each [2].
+    #[serde(default = "default_n_envs")]
+    pub n_envs: usize,
+    /// Episodes per environment per cycle (reference `rollout_batch_size`) [1].
+    #[serde(default = "one")]
+    pub rollouts_per_env: usize,
+    /// Gradient updates per cycle [40].
+    #[serde(default = "default_batches")]
+    pub n_batches: usize,
+    /// Rows per update [256].
+    #[serde(default = "default_batch_size")]
+    pub batch_size: usize,
+    /// Replay capacity in transitions [1e6].
+    #[serde(default = "default_buffer")]
+    pub buffer_size: usize,
+    /// Deterministic test episodes per epoch [10].
+    #[serde(default = "default_test")]
+    pub n_test_rollouts: usize,
+    /// Seed of everything [0]; `--seed` overrides it.
+    #[serde(default)]
+    pub seed: u64,
+    /// Threads for the matrix products and the environment steps [1].
+    #[serde(default = "one")]
+    pub threads: usize,
+    /// A checkpoint every `save_every` epochs besides `latest` and `best` [5] (reference).
+    #[serde(default = "default_save_every")]
+    pub save_every: usize,
+}
+
+impl Default for Training {
+    fn default() -> Self {
+        toml::from_str("").expect("every training field has a default")
+    }
+}
+
+fn default_epochs() -> usize {
+    50
+}
+fn default_cycles() -> usize {
+    50
+}
+fn default_n_envs() -> usize {
+    2
+}
+fn one() -> usize {
+    1
+}
+fn default_batches() -> usize {
+    40
+}
+fn default_batch_size() -> usize {
+    256
+}
+fn default_buffer() -> usize {
+    1_000_000
+}
+fn default_test() -> usize {
+    10
+}
+fn default_save_every() -> usize {
+    5
+}
+
+impl TrainConfig {
+    /// Parses TOML text; `source` names the file in errors.
+    pub fn from_toml(text: &str, source: &Path) -> Result<Self, RunError> {
+        let config: TrainConfig =
+            toml::from_str(text).map_err(|e| RunError::Config { file: source.to_path_buf(), message: e.to_string() })?;
+        config.validate(source)?;
+        Ok(config)
+    }
+
+    /// Reads and parses a config file.
+    pub fn load(path: &Path) -> Result<Self, RunError> {
+        let text = std::fs::read_to_string(path).map_err(|e| RunError::Io { path: path.to_path_buf(), message: e.to_string() })?;
+        Self::from_toml(&text, path)
+    }
+
+    /// The config as TOML (stored in run directories and checkpoints).
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("configs serialise")
+    }
+
+    fn validate(&self, source: &Path) -> Result<(), RunError> {
+        let bad = |field: &str, reason: &str| {
+            Err(RunError::Config { file: source.to_path_buf(), message: format!("field `{field}`: {reason}") })
+        };
+        let t = &self.training;
+        for (field, v) in [
+            ("training.n_epochs", t.n_epochs),
+            ("training.n_cycles", t.n_cycles),
+            ("training.n_envs", t.n_envs),
+            ("training.rollouts_per_env", t.rollouts_per_env),
+            ("training.batch_size", t.batch_size),
+            ("training.buffer_size", t.buffer_size),
+            ("training.threads", t.threads),
+            ("training.save_every", t.save_every),
+        ] {
+            if v == 0 {
+                return bad(field, "must be positive");
+            }
+        }
+        if !(0.0..=1.0).contains(&self.exploration.random_eps) {
+            return bad("exploration.random_eps", "must be a probability in [0, 1]");
+        }
+        if self.exploration.noise_eps < 0.0 || !self.exploration.noise_eps.is_finite() {
+            return bad("exploration.noise_eps", "must be a non-negative number");
+        }
+        if self.her.replay_k < 0.0 || !self.her.replay_k.is_finite() {
+            return bad("her.replay_k", "must be a non-negative number");
+        }
+        match (&self.env, &self.algo) {
+            (EnvConfig::BitFlip { .. }, AlgoConfig::Ddpg { .. }) => {
+                bad("algo.kind", "bit flipping has discrete actions: use `dqn`")
+            }
+            (EnvConfig::Pendulum | EnvConfig::Driving { .. }, AlgoConfig::Dqn { .. }) => {
+                bad("algo.kind", "this environment has continuous actions: use `ddpg`")
+            }
+            (EnvConfig::BitFlip { n }, _) if *n == 0 => bad("env.n", "needs at least one bit"),
+            _ => Ok(()),
+        }
+    }
+}
+
+/// Where a run writes its outputs: `runs/<config stem>-s<seed>` unless given.
+pub fn default_run_dir(config_path: &Path, seed: u64) -> PathBuf {
+    let stem = config_path.file_stem().and_then(|s| s.to_str()).unwrap_or("run");
+    PathBuf::from("runs").join(format!("{stem}-s{seed}"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MINIMAL: &str = "[env]\nkind = \"pendulum\"\n[algo]\nkind = \"ddpg\"\n";
+
+    #[test]
+    fn defaults_are_the_reference() {
+        let c = TrainConfig::from_toml(MINIMAL, Path::new("x.toml")).unwrap();
+        assert_eq!(c.training.n_cycles, 50);
+        assert_eq!(c.training.n_batches, 40);
+        assert_eq!(c.her.replay_k, 4.0);
+        assert_eq!(c.exploration.random_eps, 0.3);
+        let back = TrainConfig::from_toml(&c.to_toml(), Path::new("y.toml")).unwrap();
+        assert_eq!(back, c);
+    }
+
+    #[test]
+    fn unknown_key_names_file_and_field() {
+        let text = format!("{MINIMAL}[training]\nn_epoch = 3\n");
+        let err = TrainConfig::from_toml(&text, Path::new("configs/bad.toml")).unwrap_err().to_string();
+        assert!(err.contains("configs/bad.toml"), "{err}");
+        assert!(err.contains("n_epoch"), "{err}");
+    }
+
+    #[test]
+    fn unknown_key_inside_tagged_section_is_refused() {
+        let text = "[env]\nkind = \"pendulum\"\n[algo]\nkind = \"ddpg\"\nactor_lrr = 0.1\n";
+        let err = TrainConfig::from_toml(text, Path::new("a.toml")).unwrap_err().to_string();
+        assert!(err.contains("actor_lrr"), "{err}");
+    }
+
+    #[test]
+    fn ill_typed_value_names_field() {
+        let text = format!("{MINIMAL}[training]\nbatch_size = \"big\"\n");
+        let err = TrainConfig::from_toml(&text, Path::new("b.toml")).unwrap_err().to_string();
+        assert!(err.contains("b.toml") && err.contains("batch_size"), "{err}");
+    }
+
+    #[test]
+    fn mismatched_algorithm_is_refused() {
+        let text = "[env]\nkind = \"bit_flip\"\nn = 8\n[algo]\nkind = \"ddpg\"\n";
+        let err = TrainConfig::from_toml(text, Path::new("c.toml")).unwrap_err().to_string();
+        assert!(err.contains("algo.kind"), "{err}");
+    }
+}

@@ -1,0 +1,32 @@
+//! # herd-runner — experiments from config to results
+//!
+//! This crate owns everything that touches files and config formats:
+//!
+//! * [`config::TrainConfig`] — experiments as TOML (`configs/*.toml`), unknown or ill-typed
+//!   keys rejected with the file and field named.
+//! * [`train::train`] — the reference loop (epochs × cycles × batches, parallel environments,
+//!   normaliser fed with HER-relabelled transitions, deterministic test episodes), writing a
+//!   run directory: `config.toml`, `progress.csv` ([`log`]), `learning_curve.png`
+//!   ([`plot`]), `latest` / `best` / `epoch_NNNN` checkpoints ([`checkpoint`], safetensors,
+//!   written atomically).
+//! * [`eval::evaluate`] — scores a checkpoint over seeded episodes.
+//! * [`agent::Agent`] — DDPG/TD3 or DQN behind one interface, with [`agent::Explorer`]
+//!   (Gaussian or OU noise plus random actions, ε-greedy).
+//! * [`rollout::Rollouts`] — lockstep collection from several environments.
+//!
+//! It may depend on every library crate of herd; nothing depends on it but xtask and the
+//! workspace tests. Limitations: one process (no MPI-style workers).
+
+pub mod agent;
+pub mod checkpoint;
+pub mod config;
+mod envs;
+mod error;
+pub mod eval;
+pub mod log;
+pub mod plot;
+pub mod rollout;
+pub mod train;
+
+pub use envs::{make_env, TEST_SEED_OFFSET, WORKER_SEED_STRIDE};
+pub use error::RunError;

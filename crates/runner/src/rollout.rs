@@ -1,0 +1,133 @@
+//! Collecting episodes from several environments in lockstep: one batched policy forward
+//! per step for all environments still running, per-environment exploration, and the
+//! environments stepped in parallel on the caller's rayon pool when there are threads.
+
+use herd_core::{Env, EnvSpec, Episode, GoalObs};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+use crate::agent::{Agent, Explorer};
+use crate::RunError;
+
+/// How actions are chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ActionMode {
+    /// The deterministic policy (evaluation).
+    Deterministic,
+    /// Policy plus exploration noise (training).
+    Explore,
+    /// Uniform random actions (warm-up).
+    Random,
+}
+
+/// Episodes of one round plus the mean Q of the chosen deterministic actions.
+pub struct Round {
+    pub episodes: Vec<Episode>,
+    pub mean_q: f64,
+}
+
+/// A set of environments collecting one episode each per round.
+pub struct Rollouts {
+    envs: Vec<Box<dyn Env>>,
+    explorers: Vec<Explorer>,
+    spec: EnvSpec,
+    parallel: bool,
+    // Reused per-step buffers.
+    observations: Vec<f32>,
+    goals: Vec<f32>,
+    actions: Vec<f32>,
+    q: Vec<f32>,
+}
+
+impl Rollouts {
+    pub fn new(envs: Vec<Box<dyn Env>>, explorers: Vec<Explorer>, parallel: bool) -> Self {
+        let spec = envs[0].spec().clone();
+        Rollouts { envs, explorers, spec, parallel, observations: Vec::new(), goals: Vec::new(), actions: Vec::new(), q: Vec::new() }
+    }
+
+    pub fn spec(&self) -> &EnvSpec {
+        &self.spec
+    }
+
+    pub fn len(&self) -> usize {
+        self.envs.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.envs.is_empty()
+    }
+
+    /// The environments (for goal rewards and recording).
+    pub fn envs_mut(&mut self) -> &mut [Box<dyn Env>] {
+        &mut self.envs
+    }
+
+    /// Runs one episode in every environment.
+    pub fn round(&mut self, agent: &mut Agent, mode: ActionMode, rng: &mut ChaCha8Rng) -> Result<Round, RunError> {
+        let n = self.envs.len();
+        let spec = self.spec.clone();
+        let act_len = spec.action.slice_len();
+        let mut current: Vec<GoalObs> = self.envs.iter_mut().map(|e| e.reset(None)).collect();
+        let mut episodes = Vec::with_capacity(n);
+        for obs in &current {
+            if let Some(i) = obs.first_non_finite() {
+                return Err(RunError::Env(format!("`{}` reset returned a non-finite value at index {i}", spec.name)));
+            }
+            episodes.push(Episode::start(&spec, obs).map_err(|e| RunError::Env(e.to_string()))?);
+        }
+        self.explorers.iter_mut().for_each(Explorer::reset);
+        let mut active: Vec<usize> = (0..n).collect();
+        let (mut q_sum, mut q_count) = (0.0f64, 0usize);
+        while !active.is_empty() {
+            let rows = active.len();
+            self.observations.clear();
+            self.goals.clear();
+            for &i in &active {
+                self.observations.extend_from_slice(&current[i].observation);
+                self.goals.extend_from_slice(&current[i].desired_goal);
+            }
+            self.actions.resize(rows * act_len, 0.0);
+            self.q.resize(rows, 0.0);
+            if mode == ActionMode::Random {
+                for (j, &i) in active.iter().enumerate() {
+                    self.explorers[i].random_action(rng, &mut self.actions[j * act_len..(j + 1) * act_len]);
+                }
+            } else {
+                agent.act(&self.observations, &self.goals, rows, &mut self.actions, Some(&mut self.q));
+                q_sum += self.q.iter().map(|v| *v as f64).sum::<f64>();
+                q_count += rows;
+                if mode == ActionMode::Explore {
+                    for (j, &i) in active.iter().enumerate() {
+                        self.explorers[i].explore(rng, &mut self.actions[j * act_len..(j + 1) * act_len]);
+                    }
+                }
+            }
+            // Step the active environments (in parallel when allowed; each env is independent,
+            // so the result does not depend on the schedule).
+            let actions = &self.actions;
+            let mut jobs: Vec<(usize, &mut Box<dyn Env>)> =
+                self.envs.iter_mut().enumerate().filter(|(i, _)| active.contains(i)).collect();
+            let step_one = |(j, (_, env)): (usize, &mut (usize, &mut Box<dyn Env>))| env.step(&actions[j * act_len..(j + 1) * act_len]);
+            let steps: Vec<herd_core::Step> = if self.parallel && rows > 1 {
+                jobs.par_iter_mut().enumerate().map(step_one).collect()
+            } else {
+                jobs.iter_mut().enumerate().map(step_one).collect()
+            };
+            let mut still = Vec::with_capacity(rows);
+            for (j, (&i, step)) in active.iter().zip(steps).enumerate() {
+                if let Some(k) = step.obs.first_non_finite() {
+                    return Err(RunError::Env(format!("`{}` step returned a non-finite observation value at index {k}", spec.name)));
+                }
+                let action = &self.actions[j * act_len..(j + 1) * act_len];
+                episodes[i].push(&current[i].desired_goal, action, &step).map_err(|e| RunError::Env(e.to_string()))?;
+                let done = step.done();
+                current[i] = step.obs;
+                if !done {
+                    still.push(i);
+                }
+            }
+            active = still;
+        }
+        Ok(Round { episodes, mean_q: if q_count > 0 { q_sum / q_count as f64 } else { 0.0 } })
+    }
+}
