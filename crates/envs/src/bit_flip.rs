@@ -13,9 +13,10 @@ use crate::EnvError;
 ///   action slice holds the index as f32). It is rounded to the nearest integer and clipped into
 ///   `0..n`; a non-finite index is read as 0.
 /// * reward -1 per step, 0 when the bits equal the target after the step; `is_success` then.
-/// * Every episode lasts exactly `n` steps and is `truncated`, never `terminated`. Unlike SB3's
-///   `BitFlippingEnv` success does not end the episode: the agent keeps acting (reward 0 while
-///   it stays at the goal), as the issue asks for "n steps per episode".
+/// * An episode lasts at most `n` steps: reaching the target ends it (`terminated`, as in SB3's
+///   `BitFlippingEnv` and the HER paper), otherwise it is `truncated` after step `n`. Without
+///   the terminal state "success on the last step" would be ill-posed: there is no no-op
+///   action, so every step leaves the goal again.
 #[derive(Debug, Clone)]
 pub struct BitFlip {
     spec: EnvSpec,
@@ -105,8 +106,8 @@ impl Env for BitFlip {
         Step {
             obs: self.observe(),
             reward: if at_goal { 0.0 } else { -1.0 },
-            terminated: false,
-            truncated: self.steps >= n,
+            terminated: at_goal,
+            truncated: !at_goal && self.steps >= n,
             info: Info {
                 is_success: at_goal,
                 diverged: false,
@@ -152,7 +153,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn flipping_the_differing_bits_reaches_the_goal_and_stays() {
+    fn flipping_the_differing_bits_reaches_the_goal_and_terminates() {
         let n = 8;
         let mut env = BitFlip::new(n, 1).unwrap();
         let start = env.reset(Some(4));
@@ -169,17 +170,10 @@ mod tests {
             assert_eq!(step.info.is_success, done);
             last = Some(step);
         }
-        assert_eq!(last.unwrap().obs.achieved_goal, start.desired_goal);
-        // The episode goes on to n steps: flipping a bit twice returns to the goal.
-        let mut steps = differing.len();
-        while steps + 2 <= n {
-            assert_eq!(env.step(&[0.0]).reward, -1.0);
-            let back = env.step(&[0.0]);
-            assert_eq!((back.reward, back.info.is_success), (0.0, true));
-            steps += 2;
-            assert_eq!(back.truncated, steps == n);
-            assert!(!back.terminated);
-        }
+        let last = last.unwrap();
+        assert_eq!(last.obs.achieved_goal, start.desired_goal);
+        // Reaching the goal is a terminal state, not a truncation.
+        assert!(last.terminated && !last.truncated);
     }
 
     #[test]
@@ -187,9 +181,15 @@ mod tests {
         let n = 5;
         let mut env = BitFlip::new(n, 2).unwrap();
         env.reset(None);
+        let start = env.reset(Some(4));
+        // Flip bits the target already agrees with, so the goal is never reached.
+        let same: Vec<usize> = (0..n).filter(|&i| start.achieved_goal[i] == start.desired_goal[i]).collect();
+        assert!(!same.is_empty(), "seed 4 must leave an agreeing bit");
         for t in 1..=n {
-            let step = env.step(&[(t % n) as f32]);
-            assert_eq!(step.truncated, t == n);
+            // Flip the same agreeing bit on odd steps and back on even steps: the distance
+            // to the goal alternates between d + 1 and d ≥ 1, never 0.
+            let step = env.step(&[same[0] as f32]);
+            assert_eq!(step.truncated, t == n, "step {t}");
             assert!(!step.terminated);
         }
     }
