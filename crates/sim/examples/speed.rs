@@ -11,6 +11,7 @@ fn main() {
     config.robot.urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/robots/panda.urdf").into();
     config.physics.substeps = substeps;
     config.physics.solver_iterations = iters;
+    if let Some(p) = std::env::args().nth(5) { config.physics.pgs_iterations = p.parse().unwrap(); }
     if mode == "joint" { config.action_mode = ActionMode::Joint; }
     let mut env = ArmEnv::new(config).unwrap();
     env.reset(Some(1));

@@ -205,6 +205,10 @@ pub struct PhysicsConfig {
     /// rapier solver iterations per physics step; each is a TGS sub-step with its own
     /// integration (dt / iterations = 6.7 ms by default). Default 3.
     pub solver_iterations: usize,
+    /// Projected Gauss-Seidel sweeps inside each solver iteration. Default 4: the seven coupled
+    /// arm motors of the multibody need them (with rapier's default of 1 the base joint rings
+    /// for a second after every move, whatever the gains).
+    pub pgs_iterations: usize,
     /// Gravity along world z, m/s². Default -9.81.
     pub gravity: f64,
     /// A block faster than this (m/s) marks the physics as diverged. Default 20.
@@ -225,6 +229,7 @@ impl Default for PhysicsConfig {
             control_period: 0.04,
             substeps: 2,
             solver_iterations: 3,
+            pgs_iterations: 4,
             gravity: -9.81,
             max_object_speed: 20.0,
             length_unit: 0.1,
@@ -299,6 +304,10 @@ pub struct ObjectsConfig {
     pub slide_table_friction: f64,
     /// Minimum distance between a new object and the tool (xy), and between blocks. Default 0.1.
     pub min_object_distance: f64,
+    /// rapier soft-CCD prediction distance of the arm links and objects, m: contacts are
+    /// created this far ahead of fast bodies, so a hand moving 2.5 cm per physics step does
+    /// not reach deep into a block before the contact exists. Default 0.03.
+    pub soft_ccd_prediction: f64,
 }
 
 impl Default for ObjectsConfig {
@@ -320,6 +329,7 @@ impl Default for ObjectsConfig {
             puck_friction: 0.1,
             slide_table_friction: 0.1,
             min_object_distance: 0.1,
+            soft_ccd_prediction: 0.03,
         }
     }
 }

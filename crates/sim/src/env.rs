@@ -93,7 +93,14 @@ impl ArmEnv {
             config.control.workspace_max,
         );
         let target = IkTarget { position: sub(home_tool, base), tool_down: true, yaw: Some(config.control.tool_yaw) };
-        let solution = ik.solve(&rest, &target)?;
+        // Home posture: first strongly regularised toward the rest posture (keeps the ready
+        // pose's elbow-up branch, away from the joint-1/joint-3 alignment at q2 = 0), then
+        // refined with the control settings from there.
+        let control_settings = ik.settings().clone();
+        ik.set_settings(IkSettings { rest_weight: 1.0, max_iterations: 200, ..control_settings.clone() });
+        let rough = ik.solve(&rest, &target)?;
+        ik.set_settings(control_settings);
+        let solution = ik.solve(&rough.q, &target)?;
         let home_posture = solution.q;
         let fingers = if config.task.fingers_locked() { [0.0; 2] } else { world.arm.finger_upper };
         world.set_configuration(&home_posture, fingers);

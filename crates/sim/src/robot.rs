@@ -123,7 +123,7 @@ pub(crate) fn insert_robot(
         make_roots_fixed: true,
         enable_joint_collisions: false,
         shift: Pose::from_translation(Vector::new(b[0] as f32, b[1] as f32, b[2] as f32)),
-        rigid_body_blueprint: RigidBodyBuilder::dynamic().can_sleep(false),
+        rigid_body_blueprint: RigidBodyBuilder::dynamic().can_sleep(false).soft_ccd_prediction(objects.soft_ccd_prediction as f32),
         collider_blueprint: ColliderBuilder::default().density(0.0).friction(objects.finger_friction as f32),
         ..Default::default()
     };

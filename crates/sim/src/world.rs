@@ -67,6 +67,8 @@ impl World {
         physics.integration_parameters.num_solver_iterations = config.physics.solver_iterations;
         physics.integration_parameters.length_unit = config.physics.length_unit as f32;
         physics.integration_parameters.friction_in_bias_pass = true;
+        physics.integration_parameters.warmstart_joints = true;
+        physics.integration_parameters.num_internal_pgs_iterations = config.physics.pgs_iterations;
         let softness = &mut physics.integration_parameters.contact_softness;
         softness.natural_frequency = config.physics.contact_frequency as f32;
         softness.damping_ratio = config.physics.contact_damping_ratio as f32;
@@ -109,7 +111,8 @@ impl World {
                     .mass(objects.puck_mass as f32)
                     .friction(objects.puck_friction as f32),
             };
-            let (body, _) = physics.insert(RigidBodyBuilder::dynamic().translation(park), collider);
+            let builder = RigidBodyBuilder::dynamic().translation(park).soft_ccd_prediction(objects.soft_ccd_prediction as f32);
+            let (body, _) = physics.insert(builder, collider);
             handles.push(body);
         }
         (physics, table, [cx, 0.0, h], half, handles, shape)

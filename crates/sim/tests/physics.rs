@@ -72,7 +72,7 @@ fn pushing_moves_the_block() {
     env.reset(Some(2));
     let block = env.object_positions()[0];
     let start = env.gripper_position();
-    move_to(&mut env, [start[0], start[1], start[2] + 0.1], -1.0, 30, 0);
+    move_to(&mut env, [start[0], start[1], start[2] + 0.1], -1.0, 30, 6);
     let behind = [block[0] - 0.08, block[1], block[2] + 0.1];
     move_to(&mut env, behind, -1.0, 30, 3);
     move_to(&mut env, [behind[0], behind[1], block[2]], -1.0, 30, 3);
@@ -90,7 +90,7 @@ fn a_struck_puck_slides_beyond_the_hand() {
     env.reset(Some(4));
     let puck = env.object_positions()[0];
     let start = env.gripper_position();
-    move_to(&mut env, [start[0], start[1], start[2] + 0.1], -1.0, 30, 0);
+    move_to(&mut env, [start[0], start[1], start[2] + 0.1], -1.0, 30, 6);
     let behind = [puck[0] - 0.07, puck[1], puck[2] + 0.1];
     move_to(&mut env, behind, -1.0, 30, 3);
     move_to(&mut env, [behind[0], behind[1], puck[2]], -1.0, 30, 5);

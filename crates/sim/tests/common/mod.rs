@@ -18,6 +18,15 @@ pub fn config(task: Task) -> ArmEnvConfig {
     if let Ok(s) = std::env::var("HERD_SIM_ITERATIONS") {
         config.physics.solver_iterations = s.parse().unwrap();
     }
+    if let Ok(s) = std::env::var("HERD_SIM_DAMPING") {
+        config.gains.arm_damping = s.parse().unwrap();
+    }
+    if let Ok(s) = std::env::var("HERD_SIM_MAX_TORQUE") {
+        config.gains.arm_max_torque = s.parse().unwrap();
+    }
+    if let Ok(s) = std::env::var("HERD_SIM_STIFFNESS") {
+        config.gains.arm_stiffness = s.parse().unwrap();
+    }
     config
 }
 
