@@ -247,7 +247,8 @@ pub struct GainsConfig {
     pub arm_stiffness: f64,
     /// Arm joint damping, N m s/rad. Default 200.
     pub arm_damping: f64,
-    /// Torque cap of every arm motor, N m. Default 300. (The URDF efforts are not used: the
+    /// Torque cap of every arm motor, N m. Default 100 (it also bounds how hard the hand can
+    /// press a block into the table). (The URDF efforts are not used: the
     /// servo's damping term counts toward the cap, and the Panda's 12 N m wrist efforts would
     /// saturate it during ordinary motions.)
     pub arm_max_torque: f64,
@@ -264,7 +265,7 @@ impl Default for GainsConfig {
         GainsConfig {
             arm_stiffness: 1e4,
             arm_damping: 200.0,
-            arm_max_torque: 300.0,
+            arm_max_torque: 100.0,
             finger_stiffness: 2000.0,
             finger_damping: 20.0,
             finger_max_force: 20.0,
@@ -347,7 +348,7 @@ pub struct ControlConfig {
     pub workspace_min: [f64; 3],
     pub workspace_max: [f64; 3],
     /// Largest distance the commanded tool target may lead the measured tool, metres
-    /// (anti wind-up when the hand is blocked). Default 0.08.
+    /// (anti wind-up when the hand is blocked). Default 0.05.
     pub max_lead: f64,
     /// Tool x, y and base height (before `gripper_extra_height`) at reset for every task but
     /// Slide. Default (0.5, 0, table + 0.03).
@@ -366,7 +367,7 @@ impl Default for ControlConfig {
             joint_action_scale: 0.05,
             workspace_min: [0.25, -0.35, 0.412],
             workspace_max: [0.8, 0.35, 0.9],
-            max_lead: 0.08,
+            max_lead: 0.05,
             home: [0.5, 0.0, 0.43],
             slide_home: [0.4, 0.0, 0.43],
             tool_yaw: 0.0,

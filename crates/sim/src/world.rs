@@ -68,6 +68,9 @@ impl World {
         physics.integration_parameters.length_unit = config.physics.length_unit as f32;
         physics.integration_parameters.friction_in_bias_pass = true;
         physics.integration_parameters.warmstart_joints = true;
+        // Depenetration speed limit of 3 m/s whatever the length unit (0.3 m/s with the
+        // 0.1 m unit let a hand pressing down at 0.4 m/s push a block into the table).
+        physics.integration_parameters.normalized_max_corrective_velocity = (3.0 / config.physics.length_unit) as f32;
         physics.integration_parameters.num_internal_pgs_iterations = config.physics.pgs_iterations;
         let softness = &mut physics.integration_parameters.contact_softness;
         softness.natural_frequency = config.physics.contact_frequency as f32;

@@ -1,0 +1,83 @@
+//! Environment throughput, for `cargo xtask bench`: steps per second of one environment on
+//! the calling thread, and of a [`VecEnv`] on 2 threads, under uniform random actions with
+//! resets at the episode limit (reset time included).
+
+use std::time::Instant;
+
+use herd_core::Env;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::{ArmEnv, ArmEnvConfig, SimError, Task, VecEnv};
+
+/// Throughput of one task.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EnvBench {
+    /// snake_case task name.
+    pub task: String,
+    /// Environment steps per second, one environment on one thread.
+    pub steps_per_s: f64,
+    /// Total environment steps per second of a [`VecEnv`] of `vec_envs` environments on
+    /// `vec_threads` threads.
+    pub vec_steps_per_s: f64,
+    pub vec_envs: usize,
+    pub vec_threads: usize,
+    /// Steps timed for the single environment.
+    pub steps: usize,
+    /// Physics steps per control step and solver iterations used.
+    pub substeps: usize,
+    pub solver_iterations: usize,
+}
+
+/// Times `steps` random-action steps of `config`'s task (after 50 warm-up steps), then
+/// `steps` steps per environment of a VecEnv of 2 environments on 2 threads.
+pub fn bench_task(config: &ArmEnvConfig, steps: usize) -> Result<EnvBench, SimError> {
+    let mut env = ArmEnv::new(config.clone())?;
+    let dim = env.spec().action.slice_len();
+    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    let mut action = vec![0.0f32; dim];
+    env.reset(Some(0));
+    let mut run = |env: &mut ArmEnv, n: usize, rng: &mut ChaCha8Rng| {
+        for _ in 0..n {
+            action.iter_mut().for_each(|a| *a = rng.random_range(-1.0..=1.0));
+            if env.step(&action).done() {
+                env.reset(None);
+            }
+        }
+    };
+    run(&mut env, 50, &mut rng);
+    let start = Instant::now();
+    run(&mut env, steps, &mut rng);
+    let steps_per_s = steps as f64 / start.elapsed().as_secs_f64();
+
+    let (vec_envs, vec_threads) = (2, 2);
+    let mut vec_env = VecEnv::new(config, vec_envs, vec_threads)?;
+    vec_env.reset_all(0);
+    let mut actions = vec![0.0f32; vec_envs * dim];
+    let start = Instant::now();
+    for _ in 0..steps {
+        actions.iter_mut().for_each(|a| *a = rng.random_range(-1.0..=1.0));
+        let results = vec_env.step(&actions)?;
+        for (i, step) in results.iter().enumerate() {
+            if step.done() {
+                vec_env.reset_one(i, None);
+            }
+        }
+    }
+    let vec_steps_per_s = (steps * vec_envs) as f64 / start.elapsed().as_secs_f64();
+    Ok(EnvBench {
+        task: config.task.name().to_string(),
+        steps_per_s,
+        vec_steps_per_s,
+        vec_envs,
+        vec_threads,
+        steps,
+        substeps: config.physics.substeps,
+        solver_iterations: config.physics.solver_iterations,
+    })
+}
+
+/// [`bench_task`] for every task, with `base` as the config (its task field is replaced).
+pub fn bench_all(base: &ArmEnvConfig, steps: usize) -> Result<Vec<EnvBench>, SimError> {
+    Task::ALL.iter().map(|&task| bench_task(&ArmEnvConfig { task, ..base.clone() }, steps)).collect()
+}
