@@ -58,14 +58,15 @@ const NEVER_DEPENDS: [(&str, &[&str]); 2] = [
 const TOP_LEVEL: [&str; 2] = ["xtask", "herd-workspace-tests"];
 
 /// `(external crate, the only packages that may list it in [dependencies])`. File and config
-/// formats, plots and progress bars belong to the runner and the command line; MCAP and
+/// formats, plots and progress bars belong to the runner and the command line (the simulator
+/// may draw its still renders with plotters, the demonstrator may show a progress bar); MCAP and
 /// `.npz` belong to `herd-record` (the one exception, it owns the demo file format);
 /// `anyhow` and `clap` belong to the command line.
 const RESTRICTED: [(&str, &[&str]); 9] = [
     ("toml", &["herd-runner", "xtask"]),
     ("safetensors", &["herd-runner", "xtask"]),
-    ("plotters", &["herd-runner", "xtask"]),
-    ("indicatif", &["herd-runner", "xtask"]),
+    ("plotters", &["herd-runner", "herd-sim", "xtask"]),
+    ("indicatif", &["herd-demos", "herd-runner", "xtask"]),
     ("mcap", &["herd-record"]),
     ("npyz", &["herd-record"]),
     ("zip", &["herd-record"]),
@@ -799,7 +800,7 @@ fn check_invariants_catches_each_rule() {
         manifest("herd-buffers", &["herd-core"], &["herd-sim"]),
         manifest("herd-learner", &["herd-envs", "anyhow"], &[]),
         manifest("herd-sim", &["plotters", "mcap"], &[]),
-        manifest("herd-demos", &[], &["xtask"]),
+        manifest("herd-demos", &["plotters"], &["xtask"]),
     ];
     let problems = check_invariants(&broken);
     let expect = [
@@ -809,9 +810,9 @@ fn check_invariants_catches_each_rule() {
         "herd-buffers: dev-depends on `herd-sim`, but it must never depend on herd-sim or herd-envs",
         "herd-learner: depends on `herd-envs`, but it must never depend on herd-sim or herd-envs",
         "herd-learner: depends on `anyhow`, which only xtask may list in [dependencies]",
-        "herd-sim: depends on `plotters`, which only herd-runner and xtask may list in [dependencies]",
         "herd-sim: depends on `mcap`, which only herd-record may list in [dependencies]",
         "herd-demos: dev-depends on `xtask`, but nothing may depend on xtask or herd-workspace-tests",
+        "herd-demos: depends on `plotters`, which only herd-runner and herd-sim and xtask may list in [dependencies]",
     ];
     for e in expect {
         assert!(

@@ -5,6 +5,10 @@
 //! exit with the reason. It owns no logic of its own. `cargo xtask …` is an alias (see
 //! `.cargo/config.toml`) that builds this binary optimised, because the heavy work (training,
 //! demo generation, benchmarks) runs in-process.
+//!
+//! It may depend on any herd crate; nothing depends on it. It is the only crate that uses
+//! `anyhow` and `clap`. Limitations: one process; long jobs are interrupted by Ctrl-C without
+//! a final summary (checkpoints written so far stay valid, they are written atomically).
 
 mod bench;
 

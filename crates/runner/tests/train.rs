@@ -1,0 +1,142 @@
+//! End-to-end behaviour of the runner: determinism of logs and checkpoints, DQN + HER on bit
+//! flipping (and its failure without relabelling), checkpoint validation, eval.
+
+use std::path::Path;
+
+use herd_runner::checkpoint;
+use herd_runner::config::{EnvConfig, Strategy, TrainConfig};
+use herd_runner::train::{train, RunOptions};
+
+fn config(text: &str) -> TrainConfig {
+    TrainConfig::from_toml(text, Path::new("test.toml")).unwrap()
+}
+
+const PENDULUM_TINY: &str = r#"
+[env]
+kind = "pendulum"
+[algo]
+kind = "ddpg"
+hidden = [32, 32]
+polyak = 0.99
+target_update = "update"
+action_l2 = 0.0
+clip_target = false
+[her]
+strategy = "none"
+[exploration]
+noise_eps = 0.1
+random_eps = 0.1
+warmup_steps = 200
+[training]
+n_epochs = 2
+n_cycles = 2
+n_envs = 2
+n_batches = 20
+batch_size = 64
+n_test_rollouts = 2
+seed = 3
+save_every = 1
+"#;
+
+/// `progress.csv` without the wall-time column (the only field that may differ).
+fn csv_without_wall_time(dir: &Path) -> String {
+    let text = std::fs::read_to_string(dir.join("progress.csv")).unwrap();
+    let wall = text.lines().next().unwrap().split(',').position(|c| c == "wall_s").unwrap();
+    text.lines()
+        .map(|l| l.split(',').enumerate().filter(|(i, _)| *i != wall).map(|(_, c)| c).collect::<Vec<_>>().join(","))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+#[test]
+fn same_config_and_seed_give_identical_logs_and_checkpoints() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    for threads in [1, 2] {
+        let mut c = config(PENDULUM_TINY);
+        c.training.threads = threads;
+        train(&c, &a, &RunOptions::default()).unwrap();
+        train(&c, &b, &RunOptions::default()).unwrap();
+        assert_eq!(csv_without_wall_time(&a), csv_without_wall_time(&b), "threads {threads}");
+        for file in ["latest.safetensors", "best.safetensors", "epoch_0000.safetensors", "epoch_0001.safetensors", "config.toml"] {
+            let (x, y) = (std::fs::read(a.join(file)).unwrap(), std::fs::read(b.join(file)).unwrap());
+            assert!(x == y, "{file} differs between identical runs (threads {threads})");
+        }
+        assert!(a.join("learning_curve.png").exists());
+    }
+    // Another seed gives other weights.
+    let mut c = config(PENDULUM_TINY);
+    c.training.seed = 4;
+    let other = dir.path().join("c");
+    train(&c, &other, &RunOptions::default()).unwrap();
+    assert_ne!(std::fs::read(a.join("latest.safetensors")).unwrap(), std::fs::read(other.join("latest.safetensors")).unwrap());
+}
+
+#[test]
+fn checkpoint_for_another_network_is_refused_naming_file_and_tensor() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    let mut c = config(PENDULUM_TINY);
+    c.training.n_epochs = 1;
+    train(&c, &run, &RunOptions::default()).unwrap();
+    let ckpt = run.join("latest.safetensors");
+    // Resume a wider network from it.
+    let wide = config(&PENDULUM_TINY.replace("hidden = [32, 32]", "hidden = [48, 32]"));
+    let err = train(&wide, &dir.path().join("wide"), &RunOptions { progress: false, init_from: Some(ckpt.clone()) })
+        .err()
+        .expect("a mismatched checkpoint must be refused")
+        .to_string();
+    assert!(err.contains("latest.safetensors") && err.contains("actor.l0.weight"), "{err}");
+    // A file that is not a checkpoint.
+    let junk = dir.path().join("junk.safetensors");
+    std::fs::write(&junk, b"not a checkpoint").unwrap();
+    let err = checkpoint::load(&junk).err().unwrap().to_string();
+    assert!(err.contains("junk.safetensors"), "{err}");
+    // Eval reads the run's own config from the checkpoint.
+    let summary = herd_runner::eval::evaluate(&ckpt, 3, 0).unwrap();
+    assert_eq!(summary.episodes, 3);
+    assert_eq!(summary.env_steps, 600);
+    assert!(summary.mean_return < 0.0);
+}
+
+fn bitflip(n: usize, strategy: Strategy, epochs: usize) -> TrainConfig {
+    let mut c = TrainConfig::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/bitflip_dqn_her.toml")).unwrap();
+    c.env = EnvConfig::BitFlip { n };
+    c.her.strategy = strategy;
+    c.training.n_epochs = epochs;
+    c.training.n_cycles = 20;
+    c.training.n_test_rollouts = 50;
+    c.training.seed = 7;
+    c
+}
+
+/// The quick version of the student report's result: with relabelling DQN solves 12-bit
+/// flipping in a few epochs; without, the same budget leaves it near zero.
+#[test]
+fn dqn_with_her_solves_bit_flipping_and_fails_without() {
+    let dir = tempfile::tempdir().unwrap();
+    let with = train(&bitflip(12, Strategy::Future, 6), &dir.path().join("her"), &RunOptions::default()).unwrap();
+    let without = train(&bitflip(12, Strategy::None, 6), &dir.path().join("none"), &RunOptions::default()).unwrap();
+    assert!(with.best_success_rate >= 0.9 && with.success_rate >= 0.8, "DQN + HER: {with:?}");
+    assert!(without.best_success_rate <= 0.1, "DQN alone: {without:?}");
+}
+
+/// The full runs of issue 2 (40 and 50 bits); minutes, so only with HERD_LONG=1.
+#[test]
+fn dqn_with_her_solves_40_and_50_bits() {
+    if std::env::var("HERD_LONG").is_err() {
+        eprintln!("skipped: set HERD_LONG=1 to run the 40/50-bit bit-flipping runs");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    for n in [40, 50] {
+        let mut c = bitflip(n, Strategy::Future, 30);
+        c.training.n_cycles = 50;
+        let s = train(&c, &dir.path().join(format!("her{n}")), &RunOptions::default()).unwrap();
+        assert!(s.best_success_rate >= 0.9, "{n} bits: {s:?}");
+    }
+    let mut c = bitflip(40, Strategy::None, 30);
+    c.training.n_cycles = 50;
+    let s = train(&c, &dir.path().join("none40"), &RunOptions::default()).unwrap();
+    assert!(s.best_success_rate <= 0.1, "40 bits without HER: {s:?}");
+}
