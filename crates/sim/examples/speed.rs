@@ -4,9 +4,16 @@
 use herd_sim::{ArmEnvConfig, bench};
 
 fn main() {
-    let steps: usize = std::env::args().nth(1).map(|s| s.parse().expect("steps")).unwrap_or(2000);
+    let steps: usize = std::env::args()
+        .nth(1)
+        .map(|s| s.parse().expect("steps"))
+        .unwrap_or(2000);
     let mut config = ArmEnvConfig::default();
-    config.robot.urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/robots/panda.urdf").into();
+    config.robot.urdf = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../configs/robots/panda.urdf"
+    )
+    .into();
     for b in bench::bench_all(&config, steps).expect("bench") {
         println!(
             "{:<11} one env, one thread: {:>6.0} steps/s   VecEnv {} envs on {} threads: {:>6.0} steps/s",

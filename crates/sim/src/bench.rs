@@ -39,7 +39,9 @@ pub fn bench_task(config: &ArmEnvConfig, steps: usize) -> Result<EnvBench, SimEr
     env.reset(Some(0));
     let mut run = |env: &mut ArmEnv, n: usize, rng: &mut ChaCha8Rng| {
         for _ in 0..n {
-            action.iter_mut().for_each(|a| *a = rng.random_range(-1.0..=1.0));
+            action
+                .iter_mut()
+                .for_each(|a| *a = rng.random_range(-1.0..=1.0));
             if env.step(&action).done() {
                 env.reset(None);
             }
@@ -56,7 +58,9 @@ pub fn bench_task(config: &ArmEnvConfig, steps: usize) -> Result<EnvBench, SimEr
     let mut actions = vec![0.0f32; vec_envs * dim];
     let start = Instant::now();
     for _ in 0..steps {
-        actions.iter_mut().for_each(|a| *a = rng.random_range(-1.0..=1.0));
+        actions
+            .iter_mut()
+            .for_each(|a| *a = rng.random_range(-1.0..=1.0));
         let results = vec_env.step(&actions)?;
         for (i, step) in results.iter().enumerate() {
             if step.done() {
@@ -79,5 +83,16 @@ pub fn bench_task(config: &ArmEnvConfig, steps: usize) -> Result<EnvBench, SimEr
 
 /// [`bench_task`] for every task, with `base` as the config (its task field is replaced).
 pub fn bench_all(base: &ArmEnvConfig, steps: usize) -> Result<Vec<EnvBench>, SimError> {
-    Task::ALL.iter().map(|&task| bench_task(&ArmEnvConfig { task, ..base.clone() }, steps)).collect()
+    Task::ALL
+        .iter()
+        .map(|&task| {
+            bench_task(
+                &ArmEnvConfig {
+                    task,
+                    ..base.clone()
+                },
+                steps,
+            )
+        })
+        .collect()
 }

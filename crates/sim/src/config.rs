@@ -38,6 +38,11 @@ impl From<RewardConfig> for RewardKind {
     }
 }
 
+/// Whether `v` is a number above zero (NaN is not).
+fn positive(v: f64) -> bool {
+    v > 0.0
+}
+
 /// Configuration of an [`crate::ArmEnv`]. Every field has a default (given in its doc), so an
 /// empty TOML table is a valid config (PickAndPlace with the Panda); unknown keys are rejected.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -91,7 +96,10 @@ impl Default for ArmEnvConfig {
 impl ArmEnvConfig {
     /// The default config of `task`.
     pub fn for_task(task: Task) -> Self {
-        ArmEnvConfig { task, ..Default::default() }
+        ArmEnvConfig {
+            task,
+            ..Default::default()
+        }
     }
 
     /// Number of objects on the table: 0 for Reach, `n_blocks` for Stack, 1 otherwise.
@@ -108,7 +116,8 @@ impl ArmEnvConfig {
     pub fn episode_steps(&self) -> usize {
         match self.task {
             Task::Stack => {
-                self.max_episode_steps + self.extra_steps_per_block * self.n_blocks.saturating_sub(1)
+                self.max_episode_steps
+                    + self.extra_steps_per_block * self.n_blocks.saturating_sub(1)
             }
             _ => self.max_episode_steps,
         }
@@ -117,7 +126,11 @@ impl ArmEnvConfig {
     /// Checks value domains.
     pub fn validate(&self) -> Result<(), SimError> {
         fn bad(field: &'static str, expected: &str, found: impl ToString) -> SimError {
-            SimError::Config { field, expected: expected.to_string(), found: found.to_string() }
+            SimError::Config {
+                field,
+                expected: expected.to_string(),
+                found: found.to_string(),
+            }
         }
         if self.task == Task::Stack && !(1..=6).contains(&self.n_blocks) {
             return Err(bad("n_blocks", "1..=6", self.n_blocks));
@@ -131,10 +144,14 @@ impl ArmEnvConfig {
         if self.physics.solver_iterations == 0 {
             return Err(bad("physics.solver_iterations", "> 0", 0));
         }
-        if !(self.physics.control_period > 0.0) {
-            return Err(bad("physics.control_period", "> 0", self.physics.control_period));
+        if !positive(self.physics.control_period) {
+            return Err(bad(
+                "physics.control_period",
+                "> 0",
+                self.physics.control_period,
+            ));
         }
-        if !(self.distance_threshold > 0.0) {
+        if !positive(self.distance_threshold) {
             return Err(bad("distance_threshold", "> 0", self.distance_threshold));
         }
         for (field, value) in [
@@ -145,14 +162,18 @@ impl ArmEnvConfig {
             ("gains.finger_stiffness", self.gains.finger_stiffness),
             ("gains.finger_max_force", self.gains.finger_max_force),
         ] {
-            if !(value > 0.0) {
+            if !positive(value) {
                 return Err(bad(field, "> 0", value));
             }
         }
         let w = &self.control.workspace_min;
         let x = &self.control.workspace_max;
-        if (0..3).any(|i| !(w[i] < x[i])) {
-            return Err(bad("control.workspace_min", "< workspace_max on every axis", format!("{w:?} vs {x:?}")));
+        if (0..3).any(|i| !positive(x[i] - w[i])) {
+            return Err(bad(
+                "control.workspace_min",
+                "< workspace_max on every axis",
+                format!("{w:?} vs {x:?}"),
+            ));
         }
         Ok(())
     }
@@ -383,7 +404,9 @@ mod tests {
     fn empty_toml_is_default_and_unknown_keys_fail() {
         let c: ArmEnvConfig = toml::from_str("").unwrap();
         assert_eq!(c, ArmEnvConfig::default());
-        let c: ArmEnvConfig = toml::from_str("task = \"stack\"\nn_blocks = 3\n[gains]\narm_stiffness = 5000.0\n").unwrap();
+        let c: ArmEnvConfig =
+            toml::from_str("task = \"stack\"\nn_blocks = 3\n[gains]\narm_stiffness = 5000.0\n")
+                .unwrap();
         assert_eq!(c.task, Task::Stack);
         assert_eq!(c.episode_steps(), 150);
         let err = toml::from_str::<ArmEnvConfig>("[gains]\narm_stifness = 1.0\n").unwrap_err();

@@ -86,34 +86,59 @@ impl ArmEnv {
         let base = robot.base_position;
 
         let params = config.task.params();
-        let home = if config.task == Task::Slide { config.control.slide_home } else { config.control.home };
+        let home = if config.task == Task::Slide {
+            config.control.slide_home
+        } else {
+            config.control.home
+        };
         let home_tool = clip_box(
             [home[0], home[1], home[2] + params.gripper_extra_height],
             config.control.workspace_min,
             config.control.workspace_max,
         );
-        let target = IkTarget { position: sub(home_tool, base), tool_down: true, yaw: Some(config.control.tool_yaw) };
+        let target = IkTarget {
+            position: sub(home_tool, base),
+            tool_down: true,
+            yaw: Some(config.control.tool_yaw),
+        };
         // Home posture: first strongly regularised toward the rest posture (keeps the ready
         // pose's elbow-up branch, away from the joint-1/joint-3 alignment at q2 = 0), then
         // refined with the control settings from there.
         let control_settings = ik.settings().clone();
-        ik.set_settings(IkSettings { rest_weight: 1.0, max_iterations: 200, ..control_settings.clone() });
+        ik.set_settings(IkSettings {
+            rest_weight: 1.0,
+            max_iterations: 200,
+            ..control_settings.clone()
+        });
         let rough = ik.solve(&rest, &target)?;
         ik.set_settings(control_settings);
         let solution = ik.solve(&rough.q, &target)?;
         let home_posture = solution.q;
-        let fingers = if config.task.fingers_locked() { [0.0; 2] } else { world.arm.finger_upper };
+        let fingers = if config.task.fingers_locked() {
+            [0.0; 2]
+        } else {
+            world.arm.finger_upper
+        };
         world.set_configuration(&home_posture, fingers);
-        let home_physics = bincode::serialize(&world.physics).map_err(|e| SimError::Snapshot(e.to_string()))?;
+        let home_physics =
+            bincode::serialize(&world.physics).map_err(|e| SimError::Snapshot(e.to_string()))?;
         let measured_home = v3(world.tool_pose().translation);
 
         let points = match config.task {
             Task::Reach => 1,
             _ => config.object_count(),
         };
-        let reward = GoalDistance { points, threshold: config.distance_threshold as f32, kind: RewardKind::from(config.reward) };
+        let reward = GoalDistance {
+            points,
+            threshold: config.distance_threshold as f32,
+            kind: RewardKind::from(config.reward),
+        };
         let n = config.object_count();
-        let observation_dim = if config.task == Task::Reach { 10 } else { 10 + 15 * n };
+        let observation_dim = if config.task == Task::Reach {
+            10
+        } else {
+            10 + 15 * n
+        };
         let action_dim = match config.action_mode {
             ActionMode::Cartesian => 4,
             ActionMode::Joint => dof + 1,
@@ -122,7 +147,10 @@ impl ArmEnv {
             name: config.task.name().to_string(),
             observation_dim,
             goal_dim: 3 * points,
-            action: ActionSpace::Continuous { dim: action_dim, max_u: 1.0 },
+            action: ActionSpace::Continuous {
+                dim: action_dim,
+                max_u: 1.0,
+            },
             max_episode_steps: config.episode_steps(),
         };
         let state = TaskState {
@@ -196,12 +224,16 @@ impl ArmEnv {
 
     /// Positions of the objects, world frame (empty for Reach).
     pub fn object_positions(&self) -> Vec<[f64; 3]> {
-        (0..self.world.objects.len()).map(|i| self.world.object_state(i).position).collect()
+        (0..self.world.objects.len())
+            .map(|i| self.world.object_state(i).position)
+            .collect()
     }
 
     /// Full states of the objects.
     pub fn object_states(&self) -> Vec<ObjectState> {
-        (0..self.world.objects.len()).map(|i| self.world.object_state(i)).collect()
+        (0..self.world.objects.len())
+            .map(|i| self.world.object_state(i))
+            .collect()
     }
 
     /// The desired goal of the episode, world frame (3 values per goal point).
@@ -257,7 +289,11 @@ impl ArmEnv {
     /// The current observation.
     pub fn observe(&self) -> GoalObs {
         let (observation, achieved_goal) = self.observation();
-        GoalObs { observation, achieved_goal, desired_goal: self.state.desired_goal.iter().map(|&v| v as f32).collect() }
+        GoalObs {
+            observation,
+            achieved_goal,
+            desired_goal: self.state.desired_goal.iter().map(|&v| v as f32).collect(),
+        }
     }
 
     /// Replaces the desired goal (e.g. for resets to demo states: restore a demo snapshot,
@@ -282,13 +318,19 @@ impl ArmEnv {
     /// snapshot.
     pub fn snapshot(&self) -> Snapshot {
         let physics = bincode::serialize(&self.world.physics).expect("rapier world serialises");
-        Snapshot { task: self.config.task, physics, state: self.state.clone() }
+        Snapshot {
+            task: self.config.task,
+            physics,
+            state: self.state.clone(),
+        }
     }
 
     /// Puts the environment back into the state of `snapshot`, which must come from an
     /// environment of the same config.
     pub fn restore(&mut self, snapshot: &Snapshot) -> Result<(), SimError> {
-        if snapshot.task != self.config.task || snapshot.state.desired_goal.len() != self.state.desired_goal.len() {
+        if snapshot.task != self.config.task
+            || snapshot.state.desired_goal.len() != self.state.desired_goal.len()
+        {
             return Err(SimError::Snapshot(format!(
                 "taken on task {} with {} goal values, restored into task {} with {}",
                 snapshot.task,
@@ -297,7 +339,8 @@ impl ArmEnv {
                 self.state.desired_goal.len()
             )));
         }
-        self.world.physics = bincode::deserialize(&snapshot.physics).map_err(|e| SimError::Snapshot(e.to_string()))?;
+        self.world.physics = bincode::deserialize(&snapshot.physics)
+            .map_err(|e| SimError::Snapshot(e.to_string()))?;
         self.state = snapshot.state.clone();
         Ok(())
     }
@@ -306,7 +349,10 @@ impl ArmEnv {
     pub fn try_step(&mut self, action: &[f32]) -> Result<Step, SimError> {
         let expected = self.spec.action.slice_len();
         if action.len() != expected {
-            return Err(SimError::ActionLength { expected, found: action.len() });
+            return Err(SimError::ActionLength {
+                expected,
+                found: action.len(),
+            });
         }
         Ok(self.step_inner(action))
     }
@@ -319,7 +365,11 @@ impl ArmEnv {
     /// Plain-data description of every shape in the world (links, fingers, table, objects,
     /// goal markers), for recordings.
     pub fn scene(&self) -> crate::Scene {
-        crate::scene::scene_of(&self.world, &self.state.desired_goal, self.config.distance_threshold)
+        crate::scene::scene_of(
+            &self.world,
+            &self.state.desired_goal,
+            self.config.distance_threshold,
+        )
     }
 
     fn sample_objects_and_goal(&mut self) {
@@ -334,8 +384,11 @@ impl ArmEnv {
             let position = loop {
                 let x = home[0] + rng.random_range(-params.obj_range..=params.obj_range);
                 let y = home[1] + rng.random_range(-params.obj_range..=params.obj_range);
-                let far_from_tool = ((x - home[0]).powi(2) + (y - home[1]).powi(2)).sqrt() >= min_distance;
-                let far_from_others = placed.iter().all(|p| ((x - p[0]).powi(2) + (y - p[1]).powi(2)).sqrt() >= min_distance);
+                let far_from_tool =
+                    ((x - home[0]).powi(2) + (y - home[1]).powi(2)).sqrt() >= min_distance;
+                let far_from_others = placed
+                    .iter()
+                    .all(|p| ((x - p[0]).powi(2) + (y - p[1]).powi(2)).sqrt() >= min_distance);
                 if far_from_tool && far_from_others {
                     break [x, y, table_z + rest];
                 }
@@ -354,7 +407,9 @@ impl ArmEnv {
             Task::Stack => {
                 let spot = sample(rng);
                 let size = 2.0 * rest;
-                (0..self.world.objects.len()).flat_map(|i| [spot[0], spot[1], table_z + rest + size * i as f64]).collect()
+                (0..self.world.objects.len())
+                    .flat_map(|i| [spot[0], spot[1], table_z + rest + size * i as f64])
+                    .collect()
             }
             _ => {
                 let mut g = sample(rng);
@@ -380,7 +435,10 @@ impl ArmEnv {
             obs.extend_from_slice(&fingers);
             obs.extend_from_slice(&grip_velp);
             obs.extend_from_slice(&finger_vel);
-            return (obs.iter().map(|&v| v as f32).collect(), grip.iter().map(|&v| v as f32).collect());
+            return (
+                obs.iter().map(|&v| v as f32).collect(),
+                grip.iter().map(|&v| v as f32).collect(),
+            );
         }
         let objects = self.object_states();
         for o in &objects {
@@ -401,7 +459,11 @@ impl ArmEnv {
         }
         obs.extend_from_slice(&grip_velp);
         obs.extend_from_slice(&finger_vel);
-        let achieved = objects.iter().flat_map(|o| o.position).map(|v| v as f32).collect();
+        let achieved = objects
+            .iter()
+            .flat_map(|o| o.position)
+            .map(|v| v as f32)
+            .collect();
         (obs.iter().map(|&v| v as f32).collect(), achieved)
     }
 
@@ -425,7 +487,13 @@ impl ArmEnv {
     fn apply_motor_targets(&mut self) {
         let stiffness = self.config.gains.arm_stiffness;
         let gravity = self.world.gravity_torques();
-        let targets: Vec<f64> = self.state.arm_command.iter().zip(&gravity).map(|(q, t)| q + t / stiffness).collect();
+        let targets: Vec<f64> = self
+            .state
+            .arm_command
+            .iter()
+            .zip(&gravity)
+            .map(|(q, t)| q + t / stiffness)
+            .collect();
         self.world.set_arm_targets(&targets);
         let f = self.state.finger_command;
         self.world.set_finger_targets([f, f]);
@@ -435,12 +503,22 @@ impl ArmEnv {
         if self.state.diverged {
             return self.diverged_step();
         }
-        let action: Vec<f32> = action.iter().map(|&a| if a.is_finite() { a.clamp(-1.0, 1.0) } else { 0.0 }).collect();
+        let action: Vec<f32> = action
+            .iter()
+            .map(|&a| {
+                if a.is_finite() {
+                    a.clamp(-1.0, 1.0)
+                } else {
+                    0.0
+                }
+            })
+            .collect();
         let control = &self.config.control;
         match self.config.action_mode {
             ActionMode::Cartesian => {
                 let measured = self.gripper_position();
-                let mut target = [0, 1, 2].map(|k| self.state.tool_target[k] + control.action_scale * action[k] as f64);
+                let mut target = [0, 1, 2]
+                    .map(|k| self.state.tool_target[k] + control.action_scale * action[k] as f64);
                 target = clip_box(target, control.workspace_min, control.workspace_max);
                 // Anti wind-up: the target never leads the measured tool by more than max_lead.
                 let lead = sub(target, measured);
@@ -450,15 +528,18 @@ impl ArmEnv {
                     target = [0, 1, 2].map(|k| measured[k] + lead[k] * s);
                 }
                 self.state.tool_target = target;
-                let ik_target =
-                    IkTarget { position: sub(target, self.base), tool_down: true, yaw: Some(control.tool_yaw) };
+                let ik_target = IkTarget {
+                    position: sub(target, self.base),
+                    tool_down: true,
+                    yaw: Some(control.tool_yaw),
+                };
                 // One warm-started QP step per control step, from the commanded posture (the
                 // motors plus gravity feed-forward make the measured posture follow it).
-                if let Ok(dq) = self.ik.step(&self.state.arm_command, &ik_target) {
-                    if dq.iter().all(|v| v.is_finite()) {
-                        for (q, d) in self.state.arm_command.iter_mut().zip(&dq) {
-                            *q += d;
-                        }
+                if let Ok(dq) = self.ik.step(&self.state.arm_command, &ik_target)
+                    && dq.iter().all(|v| v.is_finite())
+                {
+                    for (q, d) in self.state.arm_command.iter_mut().zip(&dq) {
+                        *q += d;
                     }
                 }
                 let mut command = std::mem::take(&mut self.state.arm_command);
@@ -493,10 +574,25 @@ impl ArmEnv {
             self.state.diverged = true;
             return self.diverged_step();
         }
-        self.state.last_obs = (obs.observation.clone(), obs.achieved_goal.clone(), obs.desired_goal.clone());
+        self.state.last_obs = (
+            obs.observation.clone(),
+            obs.achieved_goal.clone(),
+            obs.desired_goal.clone(),
+        );
         let reward = self.reward.reward(&obs.achieved_goal, &obs.desired_goal);
-        let is_success = self.reward.is_success(&obs.achieved_goal, &obs.desired_goal);
-        Step { obs, reward, terminated: false, truncated, info: Info { is_success, diverged: false } }
+        let is_success = self
+            .reward
+            .is_success(&obs.achieved_goal, &obs.desired_goal);
+        Step {
+            obs,
+            reward,
+            terminated: false,
+            truncated,
+            info: Info {
+                is_success,
+                diverged: false,
+            },
+        }
     }
 
     fn diverged_step(&self) -> Step {
@@ -504,11 +600,18 @@ impl ArmEnv {
         let reward = self.reward.reward(&achieved_goal, &desired_goal);
         let is_success = self.reward.is_success(&achieved_goal, &desired_goal);
         Step {
-            obs: GoalObs { observation, achieved_goal, desired_goal },
+            obs: GoalObs {
+                observation,
+                achieved_goal,
+                desired_goal,
+            },
             reward,
             terminated: false,
             truncated: true,
-            info: Info { is_success, diverged: true },
+            info: Info {
+                is_success,
+                diverged: true,
+            },
         }
     }
 }
@@ -522,16 +625,25 @@ impl Env for ArmEnv {
         if let Some(seed) = seed {
             self.state.rng = ChaCha8Rng::seed_from_u64(seed);
         }
-        self.world.physics = bincode::deserialize(&self.home_physics).expect("home physics snapshot decodes");
+        self.world.physics =
+            bincode::deserialize(&self.home_physics).expect("home physics snapshot decodes");
         self.state.steps = 0;
         self.state.diverged = false;
         self.state.tool_target = self.home_tool;
         self.state.arm_command = self.home_posture.clone();
-        self.state.finger_command = if self.config.task.fingers_locked() { 0.0 } else { self.world.arm.finger_upper[0] };
+        self.state.finger_command = if self.config.task.fingers_locked() {
+            0.0
+        } else {
+            self.world.arm.finger_upper[0]
+        };
         self.sample_objects_and_goal();
         self.apply_motor_targets();
         let obs = self.observe();
-        self.state.last_obs = (obs.observation.clone(), obs.achieved_goal.clone(), obs.desired_goal.clone());
+        self.state.last_obs = (
+            obs.observation.clone(),
+            obs.achieved_goal.clone(),
+            obs.desired_goal.clone(),
+        );
         obs
     }
 

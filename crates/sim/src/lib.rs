@@ -1,4 +1,73 @@
-//! # herd-sim — the physics arm environment (work in progress)
+//! # herd-sim — the physics arm environment
+//!
+//! This crate owns the robot world the demonstrator and the learner live in: a URDF arm with a
+//! parallel two-finger gripper simulated in rapier3d (multibody, real contacts and friction,
+//! nothing attached to the hand), its Cartesian controller, and the Fetch manipulation tasks
+//! of REFERENCE §1 plus block stacking (Nair et al. 2018).
+//!
+//! * [`ArmEnv`] — one environment, built from an [`ArmEnvConfig`] (serde, unknown keys
+//!   rejected, every field documented with its default); implements [`herd_core::Env`]
+//!   (`reset(seed)`, `step(action)`, batched [`herd_core::GoalReward`] via [`GoalDistance`]).
+//!   [`ArmEnv::snapshot`] / [`ArmEnv::restore`] capture the full state ([`Snapshot`]: bincode
+//!   of the rapier world plus goal, step count, controller commands and generator), so that
+//!   restore-then-step is bit-identical; this is also how resets to demo states are done.
+//!   State queries for the scripted demonstrator: [`ArmEnv::gripper_position`],
+//!   [`ArmEnv::finger_opening`], [`ArmEnv::object_positions`], [`ArmEnv::desired_goal`],
+//!   [`ArmEnv::max_episode_steps`], [`ArmEnv::joint_state`].
+//! * [`Task`] — `reach`, `push`, `slide`, `pick_place`, `stack` (snake_case, [`std::str::FromStr`]).
+//! * [`VecEnv`] — several environments stepped in parallel on a rayon pool of explicit size.
+//! * [`Scene`] — plain serde data of every shape (links, fingers, table, objects, goal
+//!   markers) for recordings; [`render_png`] draws front and top orthographic views.
+//! * [`bench`] — environment steps per second per task, for `cargo xtask bench`.
+//!
+//! ## World, frames and units
+//! Z up, metres, kilograms, seconds; gravity (0, 0, -9.81). The floor is z = 0. The table is
+//! a fixed box with its top at z = 0.4, centred at x = 0.55 (0.7 m × 0.9 m; Slide uses a
+//! 1.4 m long table centred at x = 0.9). The arm base (`panda_link0`) is fixed at
+//! (0, 0, 0.4), level with the table top and 0.2 m behind its near edge, so that the
+//! pointing-down workspace over the table (x 0.35–0.65, y ±0.15, up to 0.45 m above the top)
+//! lies well inside the Panda's reach. Each episode starts with the tool centre point at
+//! (0.5, 0, 0.43 + gripper_extra_height) (Slide: x = 0.4, z clipped to 0.412), pointing down
+//! with the fingers closing along world y. Blocks are 5 cm cubes of 0.1 kg (friction 1.0 on a
+//! table of 0.5, finger pads 1.0); Slide's puck is a 5 cm × 4 cm cylinder of 0.1 kg with
+//! friction 0.1 on a table of 0.1. The tool target is clipped to x 0.25–0.8, y ±0.35,
+//! z 0.412–0.9 (the fingertips clear the table by 3 mm at the bottom).
+//!
+//! ## Stepping, and why it is stable
+//! One control step is 0.04 s (25 Hz, as Fetch) = 2 physics steps of dt = 20 ms, each solved
+//! with 3 TGS sub-steps (6.7 ms) of 4 projected Gauss–Seidel sweeps. The joint motors and
+//! contacts are implicit soft constraints, so stiff position gains (1e4 N m/rad) stay stable at
+//! this step; the 4 sweeps are what makes the seven coupled arm motors converge (with one
+//! sweep the base joint rings for a second after each move, at any gain). Contacts are made
+//! stiffer than rapier's pile-friendly defaults (120 Hz, damping ratio 1; 240 Hz against fixed
+//! bodies), the length unit is 0.1 m (0.5 mm slop), friction also acts in the bias pass (else
+//! a squeezed block creeps out of the grasp), depenetration may reach 3 m/s, and soft CCD
+//! (3 cm) creates contacts ahead of a hand moving 2.5 cm per physics step. Measured (tests):
+//! a resting block drifts 0.004 mm in 10 s; a grasped block lifted 10 cm slips < 1 mm in 5 s;
+//! 10,000 random-action steps per task neither diverge nor tunnel (`HERD_LONG=1`).
+//!
+//! ## Control
+//! Cartesian mode: the commanded tool target moves by `action[0..3] × 0.05 m`, is clipped to
+//! the workspace box and to 5 cm ahead of the measured tool (anti wind-up); one warm-started
+//! QP step of `herd-kinematics` per control step moves the commanded posture toward it with
+//! the tool pointing down at a fixed yaw; the motors track the commanded posture with a
+//! gravity feed-forward (`target + tau_gravity / stiffness`, from rapier's link Jacobians).
+//! The gripper command opens the fingers in proportion to `max(action[3], 0)`; zero or less
+//! closes them with a 20 N force cap per finger; the second finger is coupled to the first
+//! (URDF `<mimic>`). Reach, Push and Slide keep the fingers closed. Joint mode: joint target
+//! increments of `action[i] × 0.05 rad`, then the gripper command.
+//!
+//! Must not depend on the learner, the buffers, the demonstrator or the runner; it reads only
+//! the robot URDF it is configured with.
+//!
+//! ## Limitations
+//! The arm does not collide with itself (self-contacts are disabled; adjacent links overlap by
+//! design). URDF joint efforts are not used: every arm motor has one torque cap (100 N m).
+//! A hand pressing a block onto the table can push it in transiently by up to ~1.5 cm. Physics
+//! is single precision (rapier `f32`). Observed velocities of a resting object held in a
+//! grasp include rapier's small bias velocities (mm/s). Slide's goals mostly lie out of the
+//! arm's reach, as in Fetch (only the puck gets there). [`herd_core::Env::step`] panics on an
+//! action of the wrong length (use [`ArmEnv::try_step`] for an error).
 
 pub mod bench;
 mod config;
@@ -13,7 +82,10 @@ mod task;
 mod vec_env;
 mod world;
 
-pub use config::{ActionMode, ArmEnvConfig, ControlConfig, GainsConfig, ObjectsConfig, PhysicsConfig, RewardConfig, RobotConfig};
+pub use config::{
+    ActionMode, ArmEnvConfig, ControlConfig, GainsConfig, ObjectsConfig, PhysicsConfig,
+    RewardConfig, RobotConfig,
+};
 pub use env::ArmEnv;
 pub use error::SimError;
 pub use render::render_png;

@@ -22,7 +22,11 @@ fn rotate(q: [f64; 4], v: [f64; 3]) -> [f64; 3] {
 }
 
 fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 
 /// Points on the shape's surface, world frame.
@@ -44,13 +48,28 @@ fn outline(shape: &SceneShape) -> Vec<[f64; 3]> {
                 }
             }
         }
-        ShapeKind::Cylinder { radius, half_height } => {
+        ShapeKind::Cylinder {
+            radius,
+            half_height,
+        } => {
             ring(radius, -half_height, &mut local);
             ring(radius, half_height, &mut local);
         }
-        ShapeKind::Capsule { radius, half_height } => {
-            for z in [-half_height - radius, -half_height, half_height, half_height + radius] {
-                let r = if z.abs() > half_height { radius * 0.5 } else { radius };
+        ShapeKind::Capsule {
+            radius,
+            half_height,
+        } => {
+            for z in [
+                -half_height - radius,
+                -half_height,
+                half_height,
+                half_height + radius,
+            ] {
+                let r = if z.abs() > half_height {
+                    radius * 0.5
+                } else {
+                    radius
+                };
                 ring(r, z, &mut local);
             }
         }
@@ -111,8 +130,13 @@ struct View {
     centre: [f64; 2],
 }
 
-fn draw_view<DB: DrawingBackend>(area: &DrawingArea<DB, plotters::coord::Shift>, scene: &Scene, view: &View) -> Result<(), String> {
-    area.fill(&RGBColor(245, 245, 250)).map_err(|e| e.to_string())?;
+fn draw_view<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    scene: &Scene,
+    view: &View,
+) -> Result<(), String> {
+    area.fill(&RGBColor(245, 245, 250))
+        .map_err(|e| e.to_string())?;
     let (w, h) = area.dim_in_pixel();
     let project = |p: [f64; 3]| -> (i32, i32) {
         let x = (p[view.horizontal] - view.centre[0]) * SCALE + w as f64 / 2.0;
@@ -124,7 +148,10 @@ fn draw_view<DB: DrawingBackend>(area: &DrawingArea<DB, plotters::coord::Shift>,
         .iter()
         .map(|s| {
             let points = outline(s);
-            let depth = points.iter().map(|p| p[view.depth] * view.depth_sign).fold(f64::MIN, f64::max);
+            let depth = points
+                .iter()
+                .map(|p| p[view.depth] * view.depth_sign)
+                .fold(f64::MIN, f64::max);
             (depth, s, points)
         })
         .collect();
@@ -133,12 +160,14 @@ fn draw_view<DB: DrawingBackend>(area: &DrawingArea<DB, plotters::coord::Shift>,
         let polygon = hull(points.into_iter().map(project).collect());
         let [r, g, b, a] = shape.color.map(|c| (c.clamp(0.0, 1.0) * 255.0) as u8);
         let fill = RGBColor(r, g, b).mix(a as f64 / 255.0).filled();
-        area.draw(&Polygon::new(polygon.clone(), fill)).map_err(|e| e.to_string())?;
+        area.draw(&Polygon::new(polygon.clone(), fill))
+            .map_err(|e| e.to_string())?;
         let mut closed = polygon;
         if let Some(&first) = closed.first() {
             closed.push(first);
         }
-        area.draw(&PathElement::new(closed, RGBColor(60, 60, 70).mix(0.6))).map_err(|e| e.to_string())?;
+        area.draw(&PathElement::new(closed, RGBColor(60, 60, 70).mix(0.6)))
+            .map_err(|e| e.to_string())?;
     }
     Ok(())
 }
@@ -146,14 +175,37 @@ fn draw_view<DB: DrawingBackend>(area: &DrawingArea<DB, plotters::coord::Shift>,
 /// Writes `scene` as a PNG at `path`: front view (looking along +y... from -y, x right, z up)
 /// on the left, top view (x right, y up) on the right.
 pub fn render_png(scene: &Scene, path: &Path) -> Result<(), SimError> {
-    let err = |message: String| SimError::Render { path: path.to_path_buf(), message };
+    let err = |message: String| SimError::Render {
+        path: path.to_path_buf(),
+        message,
+    };
     let root = BitMapBackend::new(path, (VIEW.0 * 2, VIEW.1)).into_drawing_area();
     let (front, top) = root.split_horizontally(VIEW.0);
     // Front: seen from -y, so larger y is farther away (drawn first).
-    draw_view(&front, scene, &View { horizontal: 0, vertical: 2, depth: 1, depth_sign: -1.0, centre: [0.45, 0.55] })
-        .map_err(err)?;
-    draw_view(&top, scene, &View { horizontal: 0, vertical: 1, depth: 2, depth_sign: 1.0, centre: [0.45, 0.0] })
-        .map_err(err)?;
+    draw_view(
+        &front,
+        scene,
+        &View {
+            horizontal: 0,
+            vertical: 2,
+            depth: 1,
+            depth_sign: -1.0,
+            centre: [0.45, 0.55],
+        },
+    )
+    .map_err(err)?;
+    draw_view(
+        &top,
+        scene,
+        &View {
+            horizontal: 0,
+            vertical: 1,
+            depth: 2,
+            depth_sign: 1.0,
+            centre: [0.45, 0.0],
+        },
+    )
+    .map_err(err)?;
     root.present().map_err(|e| err(e.to_string()))?;
     Ok(())
 }

@@ -14,20 +14,30 @@ pub struct GoalDistance {
 }
 
 impl GoalDistance {
-    fn distances<'a>(&self, achieved: &'a [f32], desired: &'a [f32]) -> impl Iterator<Item = f32> + 'a {
-        achieved.chunks_exact(3).zip(desired.chunks_exact(3)).map(|(a, d)| {
-            let dx = a[0] - d[0];
-            let dy = a[1] - d[1];
-            let dz = a[2] - d[2];
-            (dx * dx + dy * dy + dz * dz).sqrt()
-        })
+    fn distances<'a>(
+        &self,
+        achieved: &'a [f32],
+        desired: &'a [f32],
+    ) -> impl Iterator<Item = f32> + 'a {
+        achieved
+            .chunks_exact(3)
+            .zip(desired.chunks_exact(3))
+            .map(|(a, d)| {
+                let dx = a[0] - d[0];
+                let dy = a[1] - d[1];
+                let dz = a[2] - d[2];
+                (dx * dx + dy * dy + dz * dz).sqrt()
+            })
     }
 
     /// Reward of one row.
     pub fn reward(&self, achieved: &[f32], desired: &[f32]) -> f32 {
         match self.kind {
             RewardKind::Sparse => {
-                if self.distances(achieved, desired).any(|d| d > self.threshold) {
+                if self
+                    .distances(achieved, desired)
+                    .any(|d| d > self.threshold)
+                {
                     -1.0
                 } else {
                     0.0
@@ -45,15 +55,28 @@ impl GoalReward for GoalDistance {
 
     fn compute_reward(&self, achieved: &[f32], desired: &[f32], rewards: &mut [f32]) {
         let width = self.goal_dim();
-        assert_eq!(achieved.len(), rewards.len() * width, "achieved rows do not match rewards");
-        assert_eq!(desired.len(), rewards.len() * width, "desired rows do not match rewards");
-        for ((a, d), r) in achieved.chunks_exact(width).zip(desired.chunks_exact(width)).zip(rewards.iter_mut()) {
+        assert_eq!(
+            achieved.len(),
+            rewards.len() * width,
+            "achieved rows do not match rewards"
+        );
+        assert_eq!(
+            desired.len(),
+            rewards.len() * width,
+            "desired rows do not match rewards"
+        );
+        for ((a, d), r) in achieved
+            .chunks_exact(width)
+            .zip(desired.chunks_exact(width))
+            .zip(rewards.iter_mut())
+        {
             *r = self.reward(a, d);
         }
     }
 
     fn is_success(&self, achieved: &[f32], desired: &[f32]) -> bool {
-        self.distances(achieved, desired).all(|d| d < self.threshold)
+        self.distances(achieved, desired)
+            .all(|d| d < self.threshold)
     }
 }
 
@@ -63,8 +86,15 @@ mod tests {
 
     #[test]
     fn batched_multi_block_rewards() {
-        let sparse = GoalDistance { points: 2, threshold: 0.05, kind: RewardKind::Sparse };
-        let dense = GoalDistance { kind: RewardKind::Dense, ..sparse };
+        let sparse = GoalDistance {
+            points: 2,
+            threshold: 0.05,
+            kind: RewardKind::Sparse,
+        };
+        let dense = GoalDistance {
+            kind: RewardKind::Dense,
+            ..sparse
+        };
         // Row 0: both blocks on target; row 1: the second block 0.1 away; row 2: both 0.03 away.
         let desired = [0.0, 0.0, 0.0, 1.0, 1.0, 1.0].repeat(3);
         let achieved = [
@@ -77,7 +107,10 @@ mod tests {
         sparse.compute_reward(&achieved, &desired, &mut rewards);
         assert_eq!(rewards, [0.0, -1.0, 0.0]);
         dense.compute_reward(&achieved, &desired, &mut rewards);
-        assert!((rewards[1] + 0.1).abs() < 1e-6 && (rewards[2] + 0.06).abs() < 1e-6, "{rewards:?}");
+        assert!(
+            (rewards[1] + 0.1).abs() < 1e-6 && (rewards[2] + 0.06).abs() < 1e-6,
+            "{rewards:?}"
+        );
         assert!(sparse.is_success(&achieved[12..], &desired[12..]));
         assert!(!sparse.is_success(&achieved[6..12], &desired[6..12]));
     }

@@ -32,10 +32,20 @@ pub(crate) struct ArmHandles {
 /// Reads and checks the URDF: a parseable document, every joint naming defined links, each link
 /// with at most one parent joint and no loops, and the named base, tip and finger elements.
 pub(crate) fn read_urdf(path: &Path, config: &RobotConfig) -> Result<urdf_rs::Robot, SimError> {
-    let text = std::fs::read_to_string(path).map_err(|source| SimError::Io { path: path.to_path_buf(), source })?;
-    let robot = urdf_rs::read_from_string(&text)
-        .map_err(|e| SimError::Urdf { path: path.to_path_buf(), message: e.to_string() })?;
-    let link_names: BTreeMap<&str, usize> = robot.links.iter().enumerate().map(|(i, l)| (l.name.as_str(), i)).collect();
+    let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let robot = urdf_rs::read_from_string(&text).map_err(|e| SimError::Urdf {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    let link_names: BTreeMap<&str, usize> = robot
+        .links
+        .iter()
+        .enumerate()
+        .map(|(i, l)| (l.name.as_str(), i))
+        .collect();
     let mut parent_of: BTreeMap<&str, &str> = BTreeMap::new();
     for joint in &robot.joints {
         for (role, link) in [("parent", &joint.parent.link), ("child", &joint.child.link)] {
@@ -65,7 +75,12 @@ pub(crate) fn read_urdf(path: &Path, config: &RobotConfig) -> Result<urdf_rs::Ro
             match parent_of.get(current) {
                 None => break,
                 Some(joint) => {
-                    current = robot.joints.iter().find(|j| j.name == *joint).map(|j| j.parent.link.as_str()).unwrap_or("");
+                    current = robot
+                        .joints
+                        .iter()
+                        .find(|j| j.name == *joint)
+                        .map(|j| j.parent.link.as_str())
+                        .unwrap_or("");
                 }
             }
             if current == link.name {
@@ -76,17 +91,28 @@ pub(crate) fn read_urdf(path: &Path, config: &RobotConfig) -> Result<urdf_rs::Ro
             }
         }
     }
-    for (what, name) in [("base link", &config.base_link), ("tip link", &config.tip_link)] {
+    for (what, name) in [
+        ("base link", &config.base_link),
+        ("tip link", &config.tip_link),
+    ] {
         if !link_names.contains_key(name.as_str()) {
-            return Err(SimError::MissingElement { path: path.to_path_buf(), what, name: name.clone() });
+            return Err(SimError::MissingElement {
+                path: path.to_path_buf(),
+                what,
+                name: name.clone(),
+            });
         }
     }
     for name in &config.finger_joints {
-        let joint = robot.joints.iter().find(|j| &j.name == name).ok_or_else(|| SimError::MissingElement {
-            path: path.to_path_buf(),
-            what: "finger joint",
-            name: name.clone(),
-        })?;
+        let joint = robot
+            .joints
+            .iter()
+            .find(|j| &j.name == name)
+            .ok_or_else(|| SimError::MissingElement {
+                path: path.to_path_buf(),
+                what: "finger joint",
+                name: name.clone(),
+            })?;
         if joint.joint_type != JointType::Prismatic {
             return Err(SimError::BadJoint {
                 path: path.to_path_buf(),
@@ -102,8 +128,17 @@ pub(crate) fn read_urdf(path: &Path, config: &RobotConfig) -> Result<urdf_rs::Ro
 /// URDF `<origin>` as a rapier pose (fixed-axis roll, pitch, yaw).
 pub(crate) fn urdf_pose(origin: &urdf_rs::Pose) -> Pose {
     Pose::from_parts(
-        Vector::new(origin.xyz[0] as f32, origin.xyz[1] as f32, origin.xyz[2] as f32),
-        Rotation::from_euler(EulerRot::ZYX, origin.rpy[2] as f32, origin.rpy[1] as f32, origin.rpy[0] as f32),
+        Vector::new(
+            origin.xyz[0] as f32,
+            origin.xyz[1] as f32,
+            origin.xyz[2] as f32,
+        ),
+        Rotation::from_euler(
+            EulerRot::ZYX,
+            origin.rpy[2] as f32,
+            origin.rpy[1] as f32,
+            origin.rpy[0] as f32,
+        ),
     )
 }
 
@@ -123,14 +158,22 @@ pub(crate) fn insert_robot(
         make_roots_fixed: true,
         enable_joint_collisions: false,
         shift: Pose::from_translation(Vector::new(b[0] as f32, b[1] as f32, b[2] as f32)),
-        rigid_body_blueprint: RigidBodyBuilder::dynamic().can_sleep(false).soft_ccd_prediction(objects.soft_ccd_prediction as f32),
-        collider_blueprint: ColliderBuilder::default().density(0.0).friction(objects.finger_friction as f32),
+        rigid_body_blueprint: RigidBodyBuilder::dynamic()
+            .can_sleep(false)
+            .soft_ccd_prediction(objects.soft_ccd_prediction as f32),
+        collider_blueprint: ColliderBuilder::default()
+            .density(0.0)
+            .friction(objects.finger_friction as f32),
         ..Default::default()
     };
     let mesh_dir: PathBuf = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let urdf_robot = UrdfRobot::from_robot(robot, options, &mesh_dir);
     let link_index: Vec<usize> = urdf_robot.links.iter().map(|l| l.urdf_link_index).collect();
-    let joint_index: Vec<usize> = urdf_robot.joints.iter().map(|j| j.urdf_joint_index).collect();
+    let joint_index: Vec<usize> = urdf_robot
+        .joints
+        .iter()
+        .map(|j| j.urdf_joint_index)
+        .collect();
     let handles = urdf_robot.insert_using_multibody_joints(
         &mut world.bodies,
         &mut world.colliders,
@@ -150,16 +193,22 @@ pub(crate) fn insert_robot(
         }
     }
     let lookup = |name: &str| -> Result<(MultibodyJointHandle, usize), SimError> {
-        let handle = *joint_handles.get(name).ok_or_else(|| SimError::MissingElement {
-            path: path.to_path_buf(),
-            what: "movable joint in the physics model",
-            name: name.to_string(),
-        })?;
-        let (_, link) = world.multibody_joints.get(handle).ok_or_else(|| SimError::MissingElement {
-            path: path.to_path_buf(),
-            what: "multibody joint",
-            name: name.to_string(),
-        })?;
+        let handle = *joint_handles
+            .get(name)
+            .ok_or_else(|| SimError::MissingElement {
+                path: path.to_path_buf(),
+                what: "movable joint in the physics model",
+                name: name.to_string(),
+            })?;
+        let (_, link) =
+            world
+                .multibody_joints
+                .get(handle)
+                .ok_or_else(|| SimError::MissingElement {
+                    path: path.to_path_buf(),
+                    what: "multibody joint",
+                    name: name.to_string(),
+                })?;
         Ok((handle, link))
     };
     let mut arm_links = Vec::with_capacity(arm_joints.len());
@@ -177,24 +226,42 @@ pub(crate) fn insert_robot(
     let (_, finger0) = lookup(&config.finger_joints[0])?;
     let (_, finger1) = lookup(&config.finger_joints[1])?;
     let finger_upper = [0, 1].map(|i| {
-        robot.joints.iter().find(|j| j.name == config.finger_joints[i]).map(|j| j.limit.upper).unwrap_or(0.0)
+        robot
+            .joints
+            .iter()
+            .find(|j| j.name == config.finger_joints[i])
+            .map(|j| j.limit.upper)
+            .unwrap_or(0.0)
     });
 
     // Motors. Limits are already set by the loader from the URDF.
     {
-        let (mb, _) = world.multibody_joints.get_mut(multibody).expect("multibody inserted above");
+        let (mb, _) = world
+            .multibody_joints
+            .get_mut(multibody)
+            .expect("multibody inserted above");
         for &link in &arm_links {
             let data = &mut mb.link_mut(link).expect("arm link").joint.data;
             let axis = JointAxis::AngX;
             data.set_motor_model(axis, MotorModel::ForceBased);
-            data.set_motor_position(axis, 0.0, gains.arm_stiffness as f32, gains.arm_damping as f32);
+            data.set_motor_position(
+                axis,
+                0.0,
+                gains.arm_stiffness as f32,
+                gains.arm_damping as f32,
+            );
             data.set_motor_max_force(axis, gains.arm_max_torque as f32);
         }
         for &link in &[finger0, finger1] {
             let data = &mut mb.link_mut(link).expect("finger link").joint.data;
             let axis = JointAxis::LinX;
             data.set_motor_model(axis, MotorModel::ForceBased);
-            data.set_motor_position(axis, 0.0, gains.finger_stiffness as f32, gains.finger_damping as f32);
+            data.set_motor_position(
+                axis,
+                0.0,
+                gains.finger_stiffness as f32,
+                gains.finger_damping as f32,
+            );
             data.set_motor_max_force(axis, gains.finger_max_force as f32);
         }
         // The second finger mirrors the first (URDF `<mimic>`, which the loader ignores): without
@@ -218,16 +285,21 @@ pub(crate) fn insert_robot(
         if let Some((_, body)) = link_bodies.iter().find(|(n, _)| *n == link) {
             break *body;
         }
-        let joint = robot.joints.iter().find(|j| j.child.link == link).ok_or_else(|| SimError::MissingElement {
-            path: path.to_path_buf(),
-            what: "parent joint with a body for the tip link",
-            name: link.clone(),
-        })?;
+        let joint = robot
+            .joints
+            .iter()
+            .find(|j| j.child.link == link)
+            .ok_or_else(|| SimError::MissingElement {
+                path: path.to_path_buf(),
+                what: "parent joint with a body for the tip link",
+                name: link.clone(),
+            })?;
         if joint.joint_type != JointType::Fixed {
             return Err(SimError::BadJoint {
                 path: path.to_path_buf(),
                 joint: joint.name.clone(),
-                expected: "a fixed joint between the tip link and its nearest link with a body".into(),
+                expected: "a fixed joint between the tip link and its nearest link with a body"
+                    .into(),
                 found: format!("{:?}", joint.joint_type),
             });
         }

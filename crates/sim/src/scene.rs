@@ -60,27 +60,58 @@ fn quat(q: Rotation) -> [f64; 4] {
     [q.x as f64, q.y as f64, q.z as f64, q.w as f64]
 }
 
-fn shape_of(collider: &Collider) -> Option<(ShapeKind, Pose)> {
-    let pose = *collider.position();
+fn shape_of(collider: &Collider, body: &RigidBody) -> Option<(ShapeKind, Pose)> {
+    // From the body pose: a collider's own world pose is only synchronised by the next
+    // physics step (after a reset or a restore it may be stale).
+    let pose = match collider.position_wrt_parent() {
+        Some(local) => *body.position() * *local,
+        None => *collider.position(),
+    };
     let shape = collider.shape();
     // rapier's cylinders and the loader's capsules: cylinders are about local y, turned to z.
     let y_to_z = Rotation::from_rotation_x(-std::f32::consts::FRAC_PI_2);
     if let Some(c) = shape.as_cuboid() {
-        Some((ShapeKind::Box { half_extents: v3(c.half_extents) }, pose))
+        Some((
+            ShapeKind::Box {
+                half_extents: v3(c.half_extents),
+            },
+            pose,
+        ))
     } else if let Some(c) = shape.as_cylinder() {
         let p = Pose::from_parts(pose.translation, pose.rotation * y_to_z);
-        Some((ShapeKind::Cylinder { radius: c.radius as f64, half_height: c.half_height as f64 }, p))
+        Some((
+            ShapeKind::Cylinder {
+                radius: c.radius as f64,
+                half_height: c.half_height as f64,
+            },
+            p,
+        ))
     } else if let Some(b) = shape.as_ball() {
-        Some((ShapeKind::Sphere { radius: b.radius as f64 }, pose))
+        Some((
+            ShapeKind::Sphere {
+                radius: b.radius as f64,
+            },
+            pose,
+        ))
     } else if let Some(c) = shape.as_capsule() {
         // Express the capsule in a frame centred on its segment with z along it.
         let a = c.segment.a;
         let b = c.segment.b;
         let centre = pose.transform_point((a + b) * 0.5);
         let axis = pose.rotation * (b - a).normalize_or_zero();
-        let rotation = Rotation::from_rotation_arc(Vector::Z, if axis == Vector::ZERO { Vector::Z } else { axis });
+        let rotation = Rotation::from_rotation_arc(
+            Vector::Z,
+            if axis == Vector::ZERO {
+                Vector::Z
+            } else {
+                axis
+            },
+        );
         Some((
-            ShapeKind::Capsule { radius: c.radius as f64, half_height: (0.5 * (b - a).length()) as f64 },
+            ShapeKind::Capsule {
+                radius: c.radius as f64,
+                half_height: (0.5 * (b - a).length()) as f64,
+            },
             Pose::from_parts(centre, rotation),
         ))
     } else {
@@ -94,7 +125,8 @@ pub(crate) fn scene_of(world: &World, desired_goal: &[f64], threshold: f64) -> S
     let mut push = |name: String, handle: RigidBodyHandle, color: [f32; 4]| {
         if let Some(body) = physics.bodies.get(handle) {
             for &c in body.colliders() {
-                if let Some((kind, pose)) = physics.colliders.get(c).and_then(shape_of) {
+                if let Some((kind, pose)) = physics.colliders.get(c).and_then(|c| shape_of(c, body))
+                {
                     entities.push(SceneShape {
                         name: name.clone(),
                         kind,
@@ -127,7 +159,9 @@ pub(crate) fn scene_of(world: &World, desired_goal: &[f64], threshold: f64) -> S
         color[3] = 0.5;
         entities.push(SceneShape {
             name: format!("goal_{i}"),
-            kind: ShapeKind::Sphere { radius: threshold.min(0.05) * 0.5 },
+            kind: ShapeKind::Sphere {
+                radius: threshold.min(0.05) * 0.5,
+            },
             translation: [g[0], g[1], g[2]],
             rotation: [0.0, 0.0, 0.0, 1.0],
             color,

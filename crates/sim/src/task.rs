@@ -24,7 +24,13 @@ pub enum Task {
 }
 
 impl Task {
-    pub const ALL: [Task; 5] = [Task::Reach, Task::Push, Task::Slide, Task::PickPlace, Task::Stack];
+    pub const ALL: [Task; 5] = [
+        Task::Reach,
+        Task::Push,
+        Task::Slide,
+        Task::PickPlace,
+        Task::Stack,
+    ];
 
     /// The snake_case name.
     pub fn name(self) -> &'static str {

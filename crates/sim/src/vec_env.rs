@@ -24,13 +24,23 @@ impl VecEnv {
                 found: format!("{n} environments, {threads} threads"),
             });
         }
-        let envs = (0..n).map(|_| ArmEnv::new(config.clone())).collect::<Result<Vec<_>, _>>()?;
+        let envs = (0..n)
+            .map(|_| ArmEnv::new(config.clone()))
+            .collect::<Result<Vec<_>, _>>()?;
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
-            .map_err(|e| SimError::Config { field: "vec_env threads", expected: "a buildable pool".into(), found: e.to_string() })?;
+            .map_err(|e| SimError::Config {
+                field: "vec_env threads",
+                expected: "a buildable pool".into(),
+                found: e.to_string(),
+            })?;
         let action_dim = envs[0].spec().action.slice_len();
-        Ok(VecEnv { envs, pool, action_dim })
+        Ok(VecEnv {
+            envs,
+            pool,
+            action_dim,
+        })
     }
 
     /// Number of environments.
@@ -59,7 +69,11 @@ impl VecEnv {
     /// Resets every environment, environment `i` with seed `seed + i`.
     pub fn reset_all(&mut self, seed: u64) -> Vec<GoalObs> {
         self.pool.install(|| {
-            self.envs.par_iter_mut().enumerate().map(|(i, env)| env.reset(Some(seed + i as u64))).collect()
+            self.envs
+                .par_iter_mut()
+                .enumerate()
+                .map(|(i, env)| env.reset(Some(seed + i as u64)))
+                .collect()
         })
     }
 
@@ -73,11 +87,18 @@ impl VecEnv {
     pub fn step(&mut self, actions: &[f32]) -> Result<Vec<Step>, SimError> {
         let expected = self.envs.len() * self.action_dim;
         if actions.len() != expected {
-            return Err(SimError::ActionLength { expected, found: actions.len() });
+            return Err(SimError::ActionLength {
+                expected,
+                found: actions.len(),
+            });
         }
         let dim = self.action_dim;
         self.pool.install(|| {
-            self.envs.par_iter_mut().zip(actions.par_chunks(dim)).map(|(env, action)| env.try_step(action)).collect()
+            self.envs
+                .par_iter_mut()
+                .zip(actions.par_chunks(dim))
+                .map(|(env, action)| env.try_step(action))
+                .collect()
         })
     }
 }

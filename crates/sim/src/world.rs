@@ -58,7 +58,16 @@ pub(crate) fn vec3(v: [f64; 3]) -> Vector {
 
 impl World {
     /// Floor, table and objects of `config.task` (the arm is inserted separately).
-    pub fn scenery(config: &ArmEnvConfig) -> (PhysicsWorld, RigidBodyHandle, [f64; 3], [f64; 2], Vec<RigidBodyHandle>, ObjectShape) {
+    pub fn scenery(
+        config: &ArmEnvConfig,
+    ) -> (
+        PhysicsWorld,
+        RigidBodyHandle,
+        [f64; 3],
+        [f64; 2],
+        Vec<RigidBodyHandle>,
+        ObjectShape,
+    ) {
         let objects = &config.objects;
         let mut physics = PhysicsWorld::default();
         physics.gravity = Vector::new(0.0, 0.0, config.physics.gravity as f32);
@@ -70,7 +79,9 @@ impl World {
         physics.integration_parameters.warmstart_joints = true;
         // Depenetration speed limit of 3 m/s whatever the length unit (0.3 m/s with the
         // 0.1 m unit let a hand pressing down at 0.4 m/s push a block into the table).
-        physics.integration_parameters.normalized_max_corrective_velocity = (3.0 / config.physics.length_unit) as f32;
+        physics
+            .integration_parameters
+            .normalized_max_corrective_velocity = (3.0 / config.physics.length_unit) as f32;
         physics.integration_parameters.num_internal_pgs_iterations = config.physics.pgs_iterations;
         let softness = &mut physics.integration_parameters.contact_softness;
         softness.natural_frequency = config.physics.contact_frequency as f32;
@@ -86,19 +97,33 @@ impl World {
         );
         let slide = config.task == Task::Slide;
         let (cx, half, friction) = if slide {
-            (objects.slide_table_center_x, objects.slide_table_half_extents, objects.slide_table_friction)
+            (
+                objects.slide_table_center_x,
+                objects.slide_table_half_extents,
+                objects.slide_table_friction,
+            )
         } else {
-            (objects.table_center_x, objects.table_half_extents, objects.table_friction)
+            (
+                objects.table_center_x,
+                objects.table_half_extents,
+                objects.table_friction,
+            )
         };
         let h = objects.table_height;
         let (table, _) = physics.insert(
             RigidBodyBuilder::fixed().translation(Vector::new(cx as f32, 0.0, (h / 2.0) as f32)),
-            ColliderBuilder::cuboid(half[0] as f32, half[1] as f32, (h / 2.0) as f32).friction(friction as f32),
+            ColliderBuilder::cuboid(half[0] as f32, half[1] as f32, (h / 2.0) as f32)
+                .friction(friction as f32),
         );
         let shape = if slide {
-            ObjectShape::Puck { radius: objects.puck_radius, half_height: objects.puck_half_height }
+            ObjectShape::Puck {
+                radius: objects.puck_radius,
+                half_height: objects.puck_half_height,
+            }
         } else {
-            ObjectShape::Block { half_size: objects.block_half_size }
+            ObjectShape::Block {
+                half_size: objects.block_half_size,
+            }
         };
         let mut handles = Vec::new();
         for i in 0..config.object_count() {
@@ -107,14 +132,21 @@ impl World {
             let collider = match shape {
                 ObjectShape::Block { half_size } => {
                     let s = half_size as f32;
-                    ColliderBuilder::cuboid(s, s, s).mass(objects.block_mass as f32).friction(objects.block_friction as f32)
+                    ColliderBuilder::cuboid(s, s, s)
+                        .mass(objects.block_mass as f32)
+                        .friction(objects.block_friction as f32)
                 }
-                ObjectShape::Puck { radius, half_height } => ColliderBuilder::cylinder(half_height as f32, radius as f32)
+                ObjectShape::Puck {
+                    radius,
+                    half_height,
+                } => ColliderBuilder::cylinder(half_height as f32, radius as f32)
                     .rotation(Vector::new(std::f32::consts::FRAC_PI_2, 0.0, 0.0))
                     .mass(objects.puck_mass as f32)
                     .friction(objects.puck_friction as f32),
             };
-            let builder = RigidBodyBuilder::dynamic().translation(park).soft_ccd_prediction(objects.soft_ccd_prediction as f32);
+            let builder = RigidBodyBuilder::dynamic()
+                .translation(park)
+                .soft_ccd_prediction(objects.soft_ccd_prediction as f32);
             let (body, _) = physics.insert(builder, collider);
             handles.push(body);
         }
@@ -122,11 +154,19 @@ impl World {
     }
 
     fn multibody(&self) -> &Multibody {
-        self.physics.multibody_joints.get(self.arm.multibody).expect("arm multibody").0
+        self.physics
+            .multibody_joints
+            .get(self.arm.multibody)
+            .expect("arm multibody")
+            .0
     }
 
     fn multibody_mut(&mut self) -> &mut Multibody {
-        self.physics.multibody_joints.get_mut(self.arm.multibody).expect("arm multibody").0
+        self.physics
+            .multibody_joints
+            .get_mut(self.arm.multibody)
+            .expect("arm multibody")
+            .0
     }
 
     fn coordinate(mb: &Multibody, link: usize, prismatic: bool) -> f64 {
@@ -142,13 +182,21 @@ impl World {
     /// Arm joint positions (rad), chain order.
     pub fn arm_positions(&self) -> Vec<f64> {
         let mb = self.multibody();
-        self.arm.arm_links.iter().map(|&l| Self::coordinate(mb, l, false)).collect()
+        self.arm
+            .arm_links
+            .iter()
+            .map(|&l| Self::coordinate(mb, l, false))
+            .collect()
     }
 
     /// Arm joint velocities (rad/s).
     pub fn arm_velocities(&self) -> Vec<f64> {
         let mb = self.multibody();
-        self.arm.arm_links.iter().map(|&l| Self::velocity(mb, l)).collect()
+        self.arm
+            .arm_links
+            .iter()
+            .map(|&l| Self::velocity(mb, l))
+            .collect()
     }
 
     /// Finger joint positions (m).
@@ -195,7 +243,11 @@ impl World {
         mb.apply_displacements(&displacement);
         mb.generalized_velocity_mut().fill(0.0);
         let bodies = &mut self.physics.bodies;
-        let (mb, _) = self.physics.multibody_joints.get_mut(self.arm.multibody).expect("arm multibody");
+        let (mb, _) = self
+            .physics
+            .multibody_joints
+            .get_mut(self.arm.multibody)
+            .expect("arm multibody");
         mb.forward_kinematics(bodies, true);
         mb.update_rigid_bodies(bodies, true);
         for (_, handle) in &self.arm.link_bodies {
@@ -237,8 +289,12 @@ impl World {
         let mb = self.multibody();
         let gravity = self.physics.gravity;
         let mut torques = vec![0.0f64; self.arm.arm_links.len()];
-        let columns: Vec<usize> =
-            self.arm.arm_links.iter().map(|&l| mb.link(l).expect("link").assembly_id()).collect();
+        let columns: Vec<usize> = self
+            .arm
+            .arm_links
+            .iter()
+            .map(|&l| mb.link(l).expect("link").assembly_id())
+            .collect();
         for link in mb.links() {
             let mass = self.physics.bodies[link.rigid_body_handle()].mass() as f64;
             if mass == 0.0 {
@@ -285,14 +341,21 @@ impl World {
     /// world box with a speed below `max_speed`.
     pub fn is_valid(&self, max_speed: f64) -> bool {
         for (_, body) in self.physics.bodies.iter() {
-            if !body.position().is_finite() || !body.linvel().is_finite() || !body.angvel().is_finite() {
+            if !body.position().is_finite()
+                || !body.linvel().is_finite()
+                || !body.angvel().is_finite()
+            {
                 return false;
             }
         }
         self.objects.iter().all(|&h| {
             let body = &self.physics.bodies[h];
             let p = body.translation();
-            p.x.abs() < 3.0 && p.y.abs() < 3.0 && p.z > -0.1 && p.z < 3.0 && (body.linvel().length() as f64) < max_speed
+            p.x.abs() < 3.0
+                && p.y.abs() < 3.0
+                && p.z > -0.1
+                && p.z < 3.0
+                && (body.linvel().length() as f64) < max_speed
         })
     }
 }
@@ -303,8 +366,25 @@ impl World {
     pub fn build(config: &ArmEnvConfig, arm_joints: &[String]) -> Result<World, crate::SimError> {
         let path = config.robot.urdf.as_path();
         let robot = crate::robot::read_urdf(path, &config.robot)?;
-        let (mut physics, table, table_top, table_half_extents, objects, object_shape) = World::scenery(config);
-        let arm = crate::robot::insert_robot(&mut physics, path, &robot, &config.robot, arm_joints, &config.gains, &config.objects)?;
-        Ok(World { physics, arm, table, table_top, table_half_extents, objects, object_shape })
+        let (mut physics, table, table_top, table_half_extents, objects, object_shape) =
+            World::scenery(config);
+        let arm = crate::robot::insert_robot(
+            &mut physics,
+            path,
+            &robot,
+            &config.robot,
+            arm_joints,
+            &config.gains,
+            &config.objects,
+        )?;
+        Ok(World {
+            physics,
+            arm,
+            table,
+            table_top,
+            table_half_extents,
+            objects,
+            object_shape,
+        })
     }
 }

@@ -43,12 +43,24 @@ fn tool_reaches_targets_across_each_task_workspace_within_two_millimetres() {
                     let error = distance(env.gripper_position(), goal);
                     worst = worst.max(error);
                     worst_tilt = worst_tilt.max(tilt(env.gripper_rotation()));
-                    assert!(error < 2e-3, "{task}: target {goal:?} reached {:?} ({:.2} mm)", env.gripper_position(), error * 1e3);
+                    assert!(
+                        error < 2e-3,
+                        "{task}: target {goal:?} reached {:?} ({:.2} mm)",
+                        env.gripper_position(),
+                        error * 1e3
+                    );
                 }
             }
         }
-        eprintln!("{task}: worst steady-state error {:.3} mm, worst tilt {:.3} deg", worst * 1e3, worst_tilt.to_degrees());
-        assert!(worst_tilt < 1f64.to_radians(), "{task}: tool tilted {worst_tilt} rad");
+        eprintln!(
+            "{task}: worst steady-state error {:.3} mm, worst tilt {:.3} deg",
+            worst * 1e3,
+            worst_tilt.to_degrees()
+        );
+        assert!(
+            worst_tilt < 1f64.to_radians(),
+            "{task}: tool tilted {worst_tilt} rad"
+        );
     }
 }
 
@@ -63,5 +75,8 @@ fn unreachable_targets_are_clipped_and_never_nan() {
     let p = env.gripper_position();
     let max = env.config().control.workspace_max;
     assert!(p.iter().all(|v| v.is_finite()));
-    assert!((0..3).all(|k| p[k] <= max[k] + 0.01), "{p:?} outside the workspace box");
+    assert!(
+        (0..3).all(|k| p[k] <= max[k] + 0.01),
+        "{p:?} outside the workspace box"
+    );
 }

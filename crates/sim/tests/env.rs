@@ -9,14 +9,27 @@ use herd_sim::{ActionMode, ArmEnv, Snapshot, Task};
 
 #[test]
 fn dimensions_follow_the_fetch_layout() {
-    for (task, obs, goal) in [(Task::Reach, 10, 3), (Task::Push, 25, 3), (Task::Slide, 25, 3), (Task::PickPlace, 25, 3), (Task::Stack, 40, 6)] {
+    for (task, obs, goal) in [
+        (Task::Reach, 10, 3),
+        (Task::Push, 25, 3),
+        (Task::Slide, 25, 3),
+        (Task::PickPlace, 25, 3),
+        (Task::Stack, 40, 6),
+    ] {
         let mut env = env(task);
         let spec = env.spec().clone();
         assert_eq!((spec.observation_dim, spec.goal_dim), (obs, goal), "{task}");
         assert_eq!(spec.action, ActionSpace::Continuous { dim: 4, max_u: 1.0 });
         assert_eq!(spec.name, task.name());
         let o = env.reset(Some(1));
-        assert_eq!((o.observation.len(), o.achieved_goal.len(), o.desired_goal.len()), (obs, goal, goal));
+        assert_eq!(
+            (
+                o.observation.len(),
+                o.achieved_goal.len(),
+                o.desired_goal.len()
+            ),
+            (obs, goal, goal)
+        );
         // Layout: gripper position first; for object tasks the object position and its
         // offset from the gripper follow.
         let g = env.gripper_position();
@@ -56,7 +69,13 @@ fn episodes_are_truncated_at_the_limit_and_never_terminated() {
 
 #[test]
 fn objects_and_goals_are_sampled_as_in_fetch() {
-    for task in [Task::Push, Task::Slide, Task::PickPlace, Task::Reach, Task::Stack] {
+    for task in [
+        Task::Push,
+        Task::Slide,
+        Task::PickPlace,
+        Task::Reach,
+        Task::Stack,
+    ] {
         let mut env = env(task);
         let params = task.params();
         let home = env.home_tool_position();
@@ -68,8 +87,14 @@ fn objects_and_goals_are_sampled_as_in_fetch() {
             let objects = env.object_positions();
             for (i, p) in objects.iter().enumerate() {
                 let dxy = ((p[0] - home[0]).powi(2) + (p[1] - home[1]).powi(2)).sqrt();
-                assert!(dxy >= 0.1 - 1e-6, "{task} seed {seed}: object {i} {dxy} from the gripper");
-                assert!((p[0] - home[0]).abs() <= params.obj_range + 1e-6 && (p[1] - home[1]).abs() <= params.obj_range + 1e-6);
+                assert!(
+                    dxy >= 0.1 - 1e-6,
+                    "{task} seed {seed}: object {i} {dxy} from the gripper"
+                );
+                assert!(
+                    (p[0] - home[0]).abs() <= params.obj_range + 1e-6
+                        && (p[1] - home[1]).abs() <= params.obj_range + 1e-6
+                );
                 assert!((p[2] - table_z - env.object_shape().rest_height()).abs() < 1e-6);
                 for q in &objects[..i] {
                     assert!(((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt() >= 0.1 - 1e-6);
@@ -78,7 +103,10 @@ fn objects_and_goals_are_sampled_as_in_fetch() {
             let goal = env.desired_goal().to_vec();
             for k in 0..2 {
                 let centre = home[k] + params.target_offset[k];
-                assert!((goal[k] - centre).abs() <= params.target_range + 1e-9, "{task} goal {goal:?}");
+                assert!(
+                    (goal[k] - centre).abs() <= params.target_range + 1e-9,
+                    "{task} goal {goal:?}"
+                );
             }
             match task {
                 Task::Reach => assert!((goal[2] - home[2]).abs() <= params.target_range + 1e-9),
@@ -98,7 +126,10 @@ fn objects_and_goals_are_sampled_as_in_fetch() {
             }
         }
         match task {
-            Task::PickPlace => assert!((15..=45).contains(&in_air), "{in_air} of {n} goals in the air"),
+            Task::PickPlace => assert!(
+                (15..=45).contains(&in_air),
+                "{in_air} of {n} goals in the air"
+            ),
             Task::Push | Task::Slide => assert_eq!(in_air, 0),
             _ => {}
         }
@@ -118,7 +149,10 @@ fn step_rewards_match_the_batched_goal_reward() {
             achieved.extend_from_slice(&step.obs.achieved_goal);
             desired.extend_from_slice(&step.obs.desired_goal);
             rewards.push(step.reward);
-            assert_eq!(step.info.is_success, reward.is_success(&step.obs.achieved_goal, &step.obs.desired_goal));
+            assert_eq!(
+                step.info.is_success,
+                reward.is_success(&step.obs.achieved_goal, &step.obs.desired_goal)
+            );
         }
         let mut batched = vec![0.0; rewards.len()];
         reward.compute_reward(&achieved, &desired, &mut batched);
@@ -132,7 +166,9 @@ fn step_rewards_match_the_batched_goal_reward() {
 fn run(env: &mut ArmEnv, seed: u64, steps: usize) -> Vec<Vec<f32>> {
     let mut lcg = Lcg(seed);
     let dim = env.spec().action.slice_len();
-    (0..steps).map(|_| env.step(&lcg.action(dim)).obs.observation).collect()
+    (0..steps)
+        .map(|_| env.step(&lcg.action(dim)).obs.observation)
+        .collect()
 }
 
 #[test]
@@ -146,10 +182,16 @@ fn snapshot_restore_step_is_bit_identical() {
     env.restore(&snapshot).unwrap();
     let second = run(&mut env, 2, 20);
     assert_eq!(first, second);
-    assert_eq!(after_first.to_bytes(), env.snapshot().to_bytes(), "full state identical, byte for byte");
+    assert_eq!(
+        after_first.to_bytes(),
+        env.snapshot().to_bytes(),
+        "full state identical, byte for byte"
+    );
     // Into another environment, through bytes.
     let mut other = common::env(Task::PickPlace);
-    other.restore(&Snapshot::from_bytes(&snapshot.to_bytes()).unwrap()).unwrap();
+    other
+        .restore(&Snapshot::from_bytes(&snapshot.to_bytes()).unwrap())
+        .unwrap();
     assert_eq!(run(&mut other, 2, 20), first);
     assert_eq!(other.snapshot().to_bytes(), after_first.to_bytes());
     // A snapshot of another task is refused.
@@ -184,8 +226,15 @@ fn joint_mode_moves_the_joints() {
         env.step(&action);
     }
     let q1 = env.joint_state().0;
-    assert!((q1[0] - q0[0] - 0.25).abs() < 0.02, "joint 1 moved {} rad", q1[0] - q0[0]);
-    assert!(env.try_step(&[0.0; 4]).is_err(), "a 4-d action is refused in joint mode");
+    assert!(
+        (q1[0] - q0[0] - 0.25).abs() < 0.02,
+        "joint 1 moved {} rad",
+        q1[0] - q0[0]
+    );
+    assert!(
+        env.try_step(&[0.0; 4]).is_err(),
+        "a 4-d action is refused in joint mode"
+    );
 }
 
 #[test]
@@ -198,7 +247,13 @@ fn diverged_physics_truncates_with_the_last_valid_observation() {
     let block = env.object_positions()[0];
     let start = env.gripper_position();
     move_to(&mut env, [start[0], start[1], start[2] + 0.1], -1.0, 30, 0);
-    move_to(&mut env, [block[0] - 0.08, block[1], block[2] + 0.1], -1.0, 30, 2);
+    move_to(
+        &mut env,
+        [block[0] - 0.08, block[1], block[2] + 0.1],
+        -1.0,
+        30,
+        2,
+    );
     move_to(&mut env, [block[0] - 0.08, block[1], block[2]], -1.0, 30, 2);
     let mut last_valid = None;
     let mut diverged = None;

@@ -43,11 +43,17 @@ fn closed_gripper_lifts_a_block_ten_centimetres_and_holds_it_five_seconds() {
     let block = grasp(&mut env);
     let opening = env.finger_opening();
     eprintln!("finger opening on the block: {opening:.4} m");
-    assert!((opening - 0.05).abs() < 0.004, "fingers should rest on the 5 cm block, opening {opening}");
+    assert!(
+        (opening - 0.05).abs() < 0.004,
+        "fingers should rest on the 5 cm block, opening {opening}"
+    );
     let lifted = [block[0], block[1], block[2] + 0.1];
     move_to(&mut env, lifted, -1.0, 30, 10);
     let b = env.object_positions()[0];
-    assert!(b[2] > block[2] + 0.09, "block lifted to {b:?} from {block:?}");
+    assert!(
+        b[2] > block[2] + 0.09,
+        "block lifted to {b:?} from {block:?}"
+    );
     let relative = |env: &herd_sim::ArmEnv| {
         let b = env.object_positions()[0];
         let g = env.gripper_position();
@@ -61,7 +67,11 @@ fn closed_gripper_lifts_a_block_ten_centimetres_and_holds_it_five_seconds() {
     }
     let after = relative(&env);
     let slip = distance(before, after);
-    eprintln!("slip relative to the hand over 5 s: {:.3} mm (block z {:.4})", slip * 1000.0, env.object_positions()[0][2]);
+    eprintln!(
+        "slip relative to the hand over 5 s: {:.3} mm (block z {:.4})",
+        slip * 1000.0,
+        env.object_positions()[0][2]
+    );
     assert!(slip < 5e-3, "slip {slip} m");
     assert!(env.object_positions()[0][2] > block[2] + 0.09);
 }
@@ -76,12 +86,22 @@ fn pushing_moves_the_block() {
     let behind = [block[0] - 0.08, block[1], block[2] + 0.1];
     move_to(&mut env, behind, -1.0, 30, 3);
     move_to(&mut env, [behind[0], behind[1], block[2]], -1.0, 30, 3);
-    assert!(distance(env.object_positions()[0], block) < 0.005, "block disturbed before the push");
+    assert!(
+        distance(env.object_positions()[0], block) < 0.005,
+        "block disturbed before the push"
+    );
     move_to(&mut env, [block[0] + 0.08, block[1], block[2]], -1.0, 30, 3);
     let moved = env.object_positions()[0];
     eprintln!("pushed block from {block:?} to {moved:?}");
-    assert!(moved[0] - block[0] > 0.05, "block moved only {} m", moved[0] - block[0]);
-    assert!((moved[2] - block[2]).abs() < 0.01, "block left the table surface: {moved:?}");
+    assert!(
+        moved[0] - block[0] > 0.05,
+        "block moved only {} m",
+        moved[0] - block[0]
+    );
+    assert!(
+        (moved[2] - block[2]).abs() < 0.01,
+        "block left the table surface: {moved:?}"
+    );
 }
 
 #[test]
@@ -105,8 +125,20 @@ fn a_struck_puck_slides_beyond_the_hand() {
     }
     let end = env.object_positions()[0];
     let hand = env.gripper_position()[0];
-    eprintln!("puck from {puck:?} to {end:?}; hand stopped at x = {hand:.3} (after strike {hand_end:.3})");
-    assert!(end[0] - puck[0] > 0.15, "puck moved only {} m", end[0] - puck[0]);
-    assert!(end[0] > hand + 0.1, "the puck should slide ahead of the hand");
-    assert!((end[2] - puck[2]).abs() < 0.01, "puck left the table: {end:?}");
+    eprintln!(
+        "puck from {puck:?} to {end:?}; hand stopped at x = {hand:.3} (after strike {hand_end:.3})"
+    );
+    assert!(
+        end[0] - puck[0] > 0.15,
+        "puck moved only {} m",
+        end[0] - puck[0]
+    );
+    assert!(
+        end[0] > hand + 0.1,
+        "the puck should slide ahead of the hand"
+    );
+    assert!(
+        (end[2] - puck[2]).abs() < 0.01,
+        "puck left the table: {end:?}"
+    );
 }

@@ -24,26 +24,42 @@ fn random_steps(task: Task, steps: usize, seed: u64) {
             action.iter_mut().for_each(|a| *a = a.signum());
         }
         let step = env.step(&action);
-        assert!(step.obs.first_non_finite().is_none(), "{task} step {t}: non-finite observation");
+        assert!(
+            step.obs.first_non_finite().is_none(),
+            "{task} step {t}: non-finite observation"
+        );
         assert!(!step.info.diverged, "{task} step {t}: physics diverged");
         for (i, p) in env.object_positions().iter().enumerate() {
-            let over_table = (p[0] - top[0]).abs() < half[0] - 0.01 && (p[1] - top[1]).abs() < half[1] - 0.01;
+            let over_table =
+                (p[0] - top[0]).abs() < half[0] - 0.01 && (p[1] - top[1]).abs() < half[1] - 0.01;
             if over_table {
                 deepest = deepest.max(top[2] + rest - p[2]);
                 // Tunnelling: the centre passing the table top. (A hand crushing a block onto
                 // the table presses it in transiently, by up to ~1.5 cm; reported below.)
-                assert!(p[2] > top[2], "{task} step {t}: object {i} tunnelled into the table: {p:?}");
+                assert!(
+                    p[2] > top[2],
+                    "{task} step {t}: object {i} tunnelled into the table: {p:?}"
+                );
             }
-            assert!(p[2] > -0.01 && p[0].abs() < 3.0 && p[1].abs() < 3.0, "{task} step {t}: object {i} left the world: {p:?}");
+            assert!(
+                p[2] > -0.01 && p[0].abs() < 3.0 && p[1].abs() < 3.0,
+                "{task} step {t}: object {i} left the world: {p:?}"
+            );
         }
         let g = env.gripper_position();
-        assert!(g[2] > top[2] - 0.005, "{task} step {t}: tool below the table top: {g:?}");
+        assert!(
+            g[2] > top[2] - 0.005,
+            "{task} step {t}: tool below the table top: {g:?}"
+        );
         if step.truncated {
             episodes += 1;
             env.reset(None);
         }
     }
-    eprintln!("{task}: {steps} random steps, {episodes} episodes, all valid; deepest object sink into the table {:.2} mm", deepest * 1e3);
+    eprintln!(
+        "{task}: {steps} random steps, {episodes} episodes, all valid; deepest object sink into the table {:.2} mm",
+        deepest * 1e3
+    );
 }
 
 fn long(task: Task) {

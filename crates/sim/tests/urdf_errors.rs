@@ -28,15 +28,26 @@ fn malformed_urdf_names_the_file() {
     let text = panda().replace("</robot>", "");
     let path = write("malformed.urdf", &text);
     let message = error_for(path);
-    assert!(message.contains("malformed.urdf") && message.contains("malformed URDF"), "{message}");
+    assert!(
+        message.contains("malformed.urdf") && message.contains("malformed URDF"),
+        "{message}"
+    );
 }
 
 #[test]
 fn missing_link_names_the_joint_and_link() {
-    let text = panda().replace("<child link=\"panda_link5\"/>", "<child link=\"panda_link5x\"/>");
+    let text = panda().replace(
+        "<child link=\"panda_link5\"/>",
+        "<child link=\"panda_link5x\"/>",
+    );
     let path = write("missing_link.urdf", &text);
     let message = error_for(path);
-    assert!(message.contains("missing_link.urdf") && message.contains("panda_joint5") && message.contains("panda_link5x"), "{message}");
+    assert!(
+        message.contains("missing_link.urdf")
+            && message.contains("panda_joint5")
+            && message.contains("panda_link5x"),
+        "{message}"
+    );
 }
 
 #[test]
@@ -46,7 +57,12 @@ fn non_serial_chain_names_the_link() {
     let text = panda().replace("</robot>", extra);
     let path = write("non_serial.urdf", &text);
     let message = error_for(path);
-    assert!(message.contains("non_serial.urdf") && message.contains("panda_link3") && message.contains("extra_joint"), "{message}");
+    assert!(
+        message.contains("non_serial.urdf")
+            && message.contains("panda_link3")
+            && message.contains("extra_joint"),
+        "{message}"
+    );
 }
 
 #[test]
@@ -54,11 +70,17 @@ fn missing_tip_link_or_finger_joint_names_the_element() {
     let mut config = common::config(Task::PickPlace);
     config.robot.tip_link = "tool0".into();
     let message = ArmEnv::new(config).err().unwrap().to_string();
-    assert!(message.contains("panda.urdf") && message.contains("tool0"), "{message}");
+    assert!(
+        message.contains("panda.urdf") && message.contains("tool0"),
+        "{message}"
+    );
     let mut config = common::config(Task::PickPlace);
     config.robot.finger_joints[1] = "panda_finger_joint9".into();
     let message = ArmEnv::new(config).err().unwrap().to_string();
-    assert!(message.contains("panda.urdf") && message.contains("panda_finger_joint9"), "{message}");
+    assert!(
+        message.contains("panda.urdf") && message.contains("panda_finger_joint9"),
+        "{message}"
+    );
     let mut config = common::config(Task::PickPlace);
     config.robot.urdf = "/nonexistent/robot.urdf".into();
     let message = ArmEnv::new(config).err().unwrap().to_string();

@@ -6,7 +6,11 @@ use herd_core::{Env, Step};
 use herd_sim::{ArmEnv, ArmEnvConfig, Task};
 
 pub fn urdf() -> std::path::PathBuf {
-    concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/robots/panda.urdf").into()
+    concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../configs/robots/panda.urdf"
+    )
+    .into()
 }
 
 pub fn config(task: Task) -> ArmEnvConfig {
@@ -48,7 +52,13 @@ pub fn action_toward(env: &ArmEnv, goal: [f64; 3], gripper: f32) -> [f32; 4] {
 }
 
 /// Drives the tool to `goal` (then holds `settle` more steps); returns the last step.
-pub fn move_to(env: &mut ArmEnv, goal: [f64; 3], gripper: f32, max_steps: usize, settle: usize) -> Step {
+pub fn move_to(
+    env: &mut ArmEnv,
+    goal: [f64; 3],
+    gripper: f32,
+    max_steps: usize,
+    settle: usize,
+) -> Step {
     let mut last = None;
     for _ in 0..max_steps {
         let a = action_toward(env, goal, gripper);
@@ -69,7 +79,10 @@ pub struct Lcg(pub u64);
 
 impl Lcg {
     pub fn uniform(&mut self) -> f32 {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((self.0 >> 33) as f64 / (1u64 << 31) as f64 * 2.0 - 1.0) as f32
     }
     pub fn action(&mut self, dim: usize) -> Vec<f32> {
