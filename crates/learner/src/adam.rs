@@ -53,17 +53,17 @@ impl Adam {
         let bias2 = 1.0 - (self.beta2 as f64).powi(self.t as i32);
         let step_size = (self.lr as f64 / bias1) as f32;
         let inv_sqrt_bias2 = (1.0 / bias2.sqrt()) as f32;
-        let (b1, b2, eps) = (self.beta1, self.beta2, self.eps);
-        for (((p, g), m), v) in params
-            .iter_mut()
-            .zip(grads)
-            .zip(&mut self.m)
-            .zip(&mut self.v)
-        {
-            *m = b1 * *m + (1.0 - b1) * g;
-            *v = b2 * *v + (1.0 - b2) * g * g;
-            *p -= step_size * *m / (v.sqrt() * inv_sqrt_bias2 + eps);
-        }
+        crate::kernels::adam_step(
+            params,
+            grads,
+            &mut self.m,
+            &mut self.v,
+            self.beta1,
+            self.beta2,
+            step_size,
+            inv_sqrt_bias2,
+            self.eps,
+        );
     }
 
     /// Moments and step count, for checkpoints.

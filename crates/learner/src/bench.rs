@@ -25,10 +25,14 @@ fn fetch_batch(rows: usize, seed: u64) -> Batch {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut b = Batch::with_capacity(obs, goal, act, rows);
     for _ in 0..rows {
-        b.observations.extend((0..obs).map(|_| rng.random_range(-1.0f32..1.0)));
-        b.next_observations.extend((0..obs).map(|_| rng.random_range(-1.0f32..1.0)));
-        b.desired_goals.extend((0..goal).map(|_| rng.random_range(-1.0f32..1.0)));
-        b.actions.extend((0..act).map(|_| rng.random_range(-1.0f32..1.0)));
+        b.observations
+            .extend((0..obs).map(|_| rng.random_range(-1.0f32..1.0)));
+        b.next_observations
+            .extend((0..obs).map(|_| rng.random_range(-1.0f32..1.0)));
+        b.desired_goals
+            .extend((0..goal).map(|_| rng.random_range(-1.0f32..1.0)));
+        b.actions
+            .extend((0..act).map(|_| rng.random_range(-1.0f32..1.0)));
         b.rewards.push(-1.0);
         b.terminated.push(0.0);
         b.is_demo.push(false);
@@ -56,7 +60,12 @@ pub fn ddpg_updates(batch: usize, threads: usize, min_time: Duration) -> UpdateB
     }
     let secs = start.elapsed().as_secs_f64();
     let updates_per_s = n as f64 / secs;
-    UpdateBench { batch, threads, updates_per_s, gflops: updates_per_s * ddpg.flops_per_update(batch) / 1e9 }
+    UpdateBench {
+        batch,
+        threads,
+        updates_per_s,
+        gflops: updates_per_s * ddpg.flops_per_update(batch) / 1e9,
+    }
 }
 
 /// GFLOP/s of a large square f32 matrix product with faer on `threads` threads: the
@@ -65,7 +74,11 @@ pub fn sgemm_gflops(size: usize, threads: usize, min_time: Duration) -> f64 {
     let a = Mat::<f32>::from_fn(size, size, |i, j| ((i * 7 + j * 3) % 11) as f32 * 0.1);
     let b = Mat::<f32>::from_fn(size, size, |i, j| ((i * 5 + j) % 13) as f32 * 0.1);
     let mut c = Mat::<f32>::zeros(size, size);
-    let par = if threads > 1 { Par::rayon(threads) } else { Par::Seq };
+    let par = if threads > 1 {
+        Par::rayon(threads)
+    } else {
+        Par::Seq
+    };
     matmul(c.as_mut(), Accum::Replace, a.as_ref(), b.as_ref(), 1.0, par);
     let start = Instant::now();
     let mut n = 0u64;

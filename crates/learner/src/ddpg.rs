@@ -207,17 +207,13 @@ pub struct UpdateStats {
     pub mean_q: f32,
 }
 
-/// One critic (`Q(s, a)`) with its target and its caches.
+/// One critic (`Q(s, a)`) with its target and optimiser (its caches and gradient live in the
+/// workspace, so that the update can read the networks from two threads at once).
 #[derive(Debug, Clone)]
 struct Critic {
     net: Mlp,
     target: Mlp,
     adam: Adam,
-    grad: Vec<f32>,
-    /// Forward on `[s, a]` (critic loss).
-    cache_sa: MlpCache,
-    /// Forward on `[s', π'(s')]` (target).
-    cache_target: MlpCache,
 }
 
 /// Preallocated buffers of the update, sized for `batch_capacity` rows.
@@ -230,8 +226,19 @@ struct Workspace {
     /// `[norm(o'), norm(g), π'(s') / max_u]`.
     x_next: Vec<f32>,
     target_q: Vec<f32>,
+    /// dL/dQ(s, a) of the critic loss.
     d_q: Vec<f32>,
+    /// dL/dQ(s, π(s)) of the actor loss.
+    d_qpi: Vec<f32>,
     d_pi: Vec<f32>,
+    /// π(s), column-major (copied out of the actor cache for the critic loss).
+    pi: Vec<f32>,
+    /// Per critic: forward on `[s, a]` (critic loss).
+    cache_sa: Vec<MlpCache>,
+    /// Per critic: target forward on `[s', π'(s')]`.
+    cache_target: Vec<MlpCache>,
+    /// Per critic: gradient of the critic loss.
+    critic_grads: Vec<Vec<f32>>,
     dq_da: Vec<f32>,
     actor_cache: MlpCache,
     actor_target_cache: MlpCache,
@@ -258,7 +265,6 @@ pub struct Ddpg {
     act_ws: ActWorkspace,
     rng: ChaCha8Rng,
     updates: u64,
-    par: Par,
 }
 
 #[derive(Debug, Clone)]
@@ -295,9 +301,6 @@ impl Ddpg {
                 Critic {
                     target: net.clone(),
                     adam: Adam::new(net.n_params(), config.critic_lr),
-                    grad: vec![0.0; net.n_params()],
-                    cache_sa: net.cache(cap),
-                    cache_target: net.cache(cap),
                     net,
                 }
             })
@@ -309,7 +312,15 @@ impl Ddpg {
             x_next: vec![0.0; cap * critic_width],
             target_q: vec![0.0; cap],
             d_q: vec![0.0; cap],
+            d_qpi: vec![0.0; cap],
             d_pi: vec![0.0; cap * config.action_dim],
+            pi: vec![0.0; cap * config.action_dim],
+            cache_sa: critics.iter().map(|c| c.net.cache(cap)).collect(),
+            cache_target: critics.iter().map(|c| c.net.cache(cap)).collect(),
+            critic_grads: critics
+                .iter()
+                .map(|c| vec![0.0; c.net.n_params()])
+                .collect(),
             dq_da: vec![0.0; cap * config.action_dim],
             actor_cache: actor.cache(cap),
             actor_target_cache: actor.cache(cap),
@@ -326,11 +337,7 @@ impl Ddpg {
             capacity: act_cap,
         };
         let n = config.norm;
-        let par = if config.threads > 1 {
-            Par::rayon(config.threads)
-        } else {
-            Par::Seq
-        };
+
         Ok(Ddpg {
             actor_target: actor.clone(),
             actor_adam: Adam::new(actor.n_params(), config.actor_lr),
@@ -354,7 +361,6 @@ impl Ddpg {
             act_ws,
             rng,
             updates: 0,
-            par,
             config,
         })
     }
@@ -429,8 +435,13 @@ impl Ddpg {
         Ok(rows)
     }
 
-    /// Computes both losses and their gradients (left in the critics' and the workspace's
-    /// gradient buffers) without changing any parameter.
+    /// Computes both losses and their gradients (left in the workspace's gradient buffers)
+    /// without changing any parameter.
+    ///
+    /// With `threads ≥ 2` the work runs as two parallel branches in two phases (rayon::join):
+    /// phase 1 = {target, Q(s, a)} ‖ {π(s), Q(s, π(s))}; phase 2 = {critic loss and backward} ‖
+    /// {actor loss and backward}. Each branch runs its matrix products sequentially, so the
+    /// result is the same bit for bit as with one thread.
     fn losses_and_gradients(
         &mut self,
         batch: &Batch,
@@ -447,15 +458,16 @@ impl Ddpg {
             ws,
             rng,
             updates,
-            par,
             ..
         } = self;
-        let par = *par;
+        let par = Par::Seq;
+        let split = c.threads > 1;
         let input = c.observation_dim + c.goal_dim;
         let act = c.action_dim;
         let width = input + act;
+        let max_u = c.max_u;
 
-        // 1. Inputs. The actor reads the first `input` columns of x_sa.
+        // 0. Inputs. The actor reads the first `input` columns of x_sa.
         normalise_inputs(
             obs_norm,
             goal_norm,
@@ -474,128 +486,150 @@ impl Ddpg {
         );
         for r in 0..rows {
             for k in 0..act {
-                ws.x_sa[(input + k) * rows + r] = batch.actions[r * act + k] / c.max_u;
+                ws.x_sa[(input + k) * rows + r] = batch.actions[r * act + k] / max_u;
             }
         }
         ws.x_spi[..rows * input].copy_from_slice(&ws.x_sa[..rows * input]);
+        let x_sa = &ws.x_sa[..rows * width];
+        let critics: &[Critic] = critics;
+        let actor: &Mlp = actor;
+        let actor_target: &Mlp = actor_target;
 
-        // 2. Target y = r + γ (1 − terminated) Q'(s', π'(s')): truncation keeps bootstrapping.
-        let pi_next = actor_target.forward(
-            &ws.x_next[..rows * input],
-            rows,
-            &mut ws.actor_target_cache,
-            par,
-        );
-        for k in 0..act {
-            for r in 0..rows {
-                let mut a = pi_next[k * rows + r];
-                if let Some(td3) = c.td3 {
-                    // Target policy smoothing: clipped Gaussian noise, then clip to the bounds.
-                    let n: f32 = StandardNormal.sample(rng);
-                    let noise =
-                        (n * td3.policy_noise).clamp(-td3.noise_clip, td3.noise_clip) * c.max_u;
-                    a = (a + noise).clamp(-c.max_u, c.max_u);
-                }
-                ws.x_next[(input + k) * rows + r] = a / c.max_u;
-            }
-        }
-        for (i, critic) in critics.iter_mut().enumerate() {
-            let q_next = critic.target.forward(
-                &ws.x_next[..rows * width],
+        // Phase 1, left: the target y = r + γ (1 − terminated) Q'(s', π'(s')) (truncation keeps
+        // bootstrapping), then Q(s, a) of every critic.
+        let mut phase1_left = || {
+            let x_next = &mut ws.x_next[..rows * width];
+            let pi_next = actor_target.forward(
+                &x_next[..rows * input],
                 rows,
-                &mut critic.cache_target,
+                &mut ws.actor_target_cache,
                 par,
             );
+            for k in 0..act {
+                for r in 0..rows {
+                    let mut a = pi_next[k * rows + r];
+                    if let Some(td3) = c.td3 {
+                        // Target policy smoothing: clipped Gaussian noise, then clip to the bounds.
+                        let n: f32 = StandardNormal.sample(rng);
+                        let noise =
+                            (n * td3.policy_noise).clamp(-td3.noise_clip, td3.noise_clip) * max_u;
+                        a = (a + noise).clamp(-max_u, max_u);
+                    }
+                    x_next[(input + k) * rows + r] = a / max_u;
+                }
+            }
+            for (i, critic) in critics.iter().enumerate() {
+                let q_next = critic
+                    .target
+                    .forward(x_next, rows, &mut ws.cache_target[i], par);
+                for r in 0..rows {
+                    // TD3 takes the smaller of the twin targets.
+                    ws.target_q[r] = if i == 0 {
+                        q_next[r]
+                    } else {
+                        ws.target_q[r].min(q_next[r])
+                    };
+                }
+            }
             for r in 0..rows {
-                // TD3 takes the smaller of the twin targets.
-                ws.target_q[r] = if i == 0 {
-                    q_next[r]
-                } else {
-                    ws.target_q[r].min(q_next[r])
-                };
+                let mut y =
+                    batch.rewards[r] + c.gamma * (1.0 - batch.terminated[r]) * ws.target_q[r];
+                if let Some((lo, hi)) = c.target_clip {
+                    // The reference clips the target to the range of attainable returns.
+                    y = y.clamp(lo, hi);
+                }
+                ws.target_q[r] = y;
             }
-        }
-        for r in 0..rows {
-            let mut y = batch.rewards[r] + c.gamma * (1.0 - batch.terminated[r]) * ws.target_q[r];
-            if let Some((lo, hi)) = c.target_clip {
-                // The reference clips the target to the range of attainable returns.
-                y = y.clamp(lo, hi);
+            for (i, critic) in critics.iter().enumerate() {
+                let q = critic.net.forward(x_sa, rows, &mut ws.cache_sa[i], par);
+                if i == 0 {
+                    ws.q_sa[..rows].copy_from_slice(q);
+                }
             }
-            ws.target_q[r] = y;
+        };
+        // Phase 1, right: π(s) and Q(s, π(s)) with the current actor and first critic, needed
+        // by the actor loss, the Q-filter and Zuo's Q_sup.
+        let mut phase1_right = || {
+            let pi = actor.forward(&x_sa[..rows * input], rows, &mut ws.actor_cache, par);
+            ws.pi[..rows * act].copy_from_slice(pi);
+            for k in 0..act {
+                for r in 0..rows {
+                    ws.x_spi[(input + k) * rows + r] = pi[k * rows + r] / max_u;
+                }
+            }
+            let q_pi = critics[0].net.forward(
+                &ws.x_spi[..rows * width],
+                rows,
+                &mut ws.critic_pi_cache,
+                par,
+            );
+            ws.q_pi[..rows].copy_from_slice(q_pi);
+        };
+        if split {
+            rayon::join(phase1_left, phase1_right);
+        } else {
+            phase1_left();
+            phase1_right();
         }
 
-        // Q(s, π(s)) with the current actor and first critic: needed by the actor loss, the
-        // Q-filter and Zuo's Q_sup.
-        let pi = actor.forward(&ws.x_sa[..rows * input], rows, &mut ws.actor_cache, par);
-        for k in 0..act {
-            for r in 0..rows {
-                ws.x_spi[(input + k) * rows + r] = pi[k * rows + r] / c.max_u;
-            }
-        }
-        let q_pi = critics[0].net.forward(
-            &ws.x_spi[..rows * width],
-            rows,
-            &mut ws.critic_pi_cache,
-            par,
-        );
-        ws.q_pi[..rows].copy_from_slice(q_pi);
-
-        // 3. Critic loss(es).
+        // Phase 2, left: the critic loss(es) and their gradients.
         let supervised = if supervised_active {
             c.supervised_critic
         } else {
             None
         };
-        let mut stats = UpdateStats::default();
-        for (i, critic) in critics.iter_mut().enumerate() {
-            let q = critic
-                .net
-                .forward(&ws.x_sa[..rows * width], rows, &mut critic.cache_sa, par);
-            let (loss, sup) = critic_loss(
-                q,
-                &ws.target_q[..rows],
-                supervised.map(|s| SupervisedTerms {
-                    settings: s,
-                    is_demo: &batch.is_demo,
-                    q_pi: &ws.q_pi[..rows],
-                    pi: actor.output(&ws.actor_cache),
-                    actions: &batch.actions,
-                    action_dim: act,
-                }),
-                &mut ws.d_q[..rows],
-            );
-            if i == 0 {
-                stats.mean_q = q.iter().sum::<f32>() / rows as f32;
-                stats.supervised_loss = sup;
-                ws.q_sa[..rows].copy_from_slice(q);
+        let mut critic_stats = (0.0f32, 0.0f32, 0.0f32);
+        let mut phase2_left = || {
+            for (i, critic) in critics.iter().enumerate() {
+                let q = critic.net.output(&ws.cache_sa[i]);
+                let (loss, sup) = critic_loss(
+                    q,
+                    &ws.target_q[..rows],
+                    supervised.map(|s| SupervisedTerms {
+                        settings: s,
+                        is_demo: &batch.is_demo,
+                        q_pi: &ws.q_pi[..rows],
+                        pi: &ws.pi[..rows * act],
+                        actions: &batch.actions,
+                        action_dim: act,
+                    }),
+                    &mut ws.d_q[..rows],
+                );
+                if i == 0 {
+                    critic_stats.1 = sup;
+                    critic_stats.2 = q.iter().sum::<f32>() / rows as f32;
+                }
+                critic_stats.0 += loss;
+                critic.net.backward(
+                    x_sa,
+                    &mut ws.cache_sa[i],
+                    &ws.d_q[..rows],
+                    Some(&mut ws.critic_grads[i]),
+                    None,
+                    par,
+                );
             }
-            stats.critic_loss += loss;
-            critic.net.backward(
-                &ws.x_sa[..rows * width],
-                &mut critic.cache_sa,
-                &ws.d_q[..rows],
-                Some(&mut critic.grad),
-                None,
-                par,
-            );
-        }
-
-        // 4. Actor loss (TD3 delays it).
+        };
+        // Phase 2, right: the actor loss (TD3 delays it) and its gradient.
         let actor_due = match c.td3 {
             Some(td3) => *updates % td3.policy_delay.max(1) as u64 == 0,
             None => true,
         };
-        if actor_due {
+        let mut actor_out = None;
+        let mut phase2_right = || {
+            if !actor_due {
+                return;
+            }
             let (lambda1, lambda2, q_filter) = match c.behaviour_cloning {
                 Some(bc) => (bc.lambda1, bc.lambda2, bc.q_filter),
                 None => (1.0, 0.0, false),
             };
             // dL/dQ(s, π(s)) = −λ1 / rows; back through the critic to its action inputs only.
-            ws.d_q[..rows].fill(-lambda1 / rows as f32);
+            ws.d_qpi[..rows].fill(-lambda1 / rows as f32);
             critics[0].net.backward(
                 &ws.x_spi[..rows * width],
                 &mut ws.critic_pi_cache,
-                &ws.d_q[..rows],
+                &ws.d_qpi[..rows],
                 None,
                 Some(InputGrad {
                     first_col: input,
@@ -607,43 +641,47 @@ impl Ddpg {
                 lambda1,
                 lambda2,
                 action_l2: c.action_l2,
-                max_u: c.max_u,
+                max_u,
                 q_filter,
                 is_demo: &batch.is_demo,
                 q_sa: &ws.q_sa[..rows],
                 q_pi: &ws.q_pi[..rows],
                 actions: &batch.actions,
             };
-            let pi = actor.output(&ws.actor_cache);
             let out = actor_loss_output_grad(
-                pi,
+                &ws.pi[..rows * act],
                 &ws.dq_da[..rows * act],
                 &terms,
                 &mut ws.d_pi[..rows * act],
             );
-            stats.actor_loss = Some(out.loss);
-            stats.bc_loss = out.bc_loss;
-            stats.q_filter_accept = out.q_filter_accept;
             actor.backward(
-                &ws.x_sa[..rows * input],
+                &x_sa[..rows * input],
                 &mut ws.actor_cache,
                 &ws.d_pi[..rows * act],
                 Some(&mut ws.actor_grad),
                 None,
                 par,
             );
+            actor_out = Some(out);
+        };
+        if split {
+            rayon::join(phase2_left, phase2_right);
+        } else {
+            phase2_left();
+            phase2_right();
+        }
+        let mut stats = UpdateStats {
+            critic_loss: critic_stats.0,
+            supervised_loss: critic_stats.1,
+            mean_q: critic_stats.2,
+            ..UpdateStats::default()
+        };
+        if let Some(out) = actor_out {
+            stats.actor_loss = Some(out.loss);
+            stats.bc_loss = out.bc_loss;
+            stats.q_filter_accept = out.q_filter_accept;
         }
         Ok((stats, actor_due))
-    }
-
-    /// Switches Nair et al.'s behaviour cloning (and Q-filter) on or off.
-    pub fn set_behaviour_cloning(&mut self, bc: Option<BehaviourCloning>) {
-        self.config.behaviour_cloning = bc;
-    }
-
-    /// Sets Zuo et al.'s supervised critic loss (active only in updates that ask for it).
-    pub fn set_supervised_critic(&mut self, sup: Option<SupervisedCritic>) {
-        self.config.supervised_critic = sup;
     }
 
     /// Computes the losses and gradients of an update without applying them (diagnostics and
@@ -659,7 +697,7 @@ impl Ddpg {
 
     /// Gradient of the last computed critic loss w.r.t. the first critic's parameters.
     pub fn critic_gradient(&self) -> &[f32] {
-        &self.critics[0].grad
+        &self.ws.critic_grads[0]
     }
 
     /// Gradient of the last computed actor loss w.r.t. the actor's parameters.
@@ -695,15 +733,15 @@ impl Ddpg {
             }
         };
         finite("critic loss", stats.critic_loss.is_finite())?;
-        for critic in &self.critics {
-            finite("critic gradient", all_finite(&critic.grad))?;
+        for grad in &self.ws.critic_grads {
+            finite("critic gradient", all_finite(grad))?;
         }
         if actor_due {
             finite("actor loss", stats.actor_loss.is_some_and(f32::is_finite))?;
             finite("actor gradient", all_finite(&self.ws.actor_grad))?;
         }
-        for critic in &mut self.critics {
-            critic.adam.step(critic.net.params_mut(), &critic.grad);
+        for (critic, grad) in self.critics.iter_mut().zip(&self.ws.critic_grads) {
+            critic.adam.step(critic.net.params_mut(), grad);
         }
         if actor_due {
             self.actor_adam

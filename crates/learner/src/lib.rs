@@ -28,6 +28,7 @@ pub mod bench;
 pub mod ddpg;
 pub mod dqn;
 mod error;
+mod kernels;
 mod mlp;
 mod normalizer;
 mod tensors;

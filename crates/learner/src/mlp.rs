@@ -180,7 +180,7 @@ impl Mlp {
             for (j, col) in y.chunks_exact_mut(rows).enumerate() {
                 let bj = bias[j];
                 match (last, self.output) {
-                    (false, _) => col.iter_mut().for_each(|v| *v = (*v + bj).max(0.0)),
+                    (false, _) => crate::kernels::bias_relu(col, bj),
                     (true, OutputActivation::Linear) => col.iter_mut().for_each(|v| *v += bj),
                     (true, OutputActivation::Tanh { scale }) => {
                         col.iter_mut().for_each(|v| *v = scale * (*v + bj).tanh())
@@ -274,9 +274,7 @@ impl Mlp {
                     1.0f32,
                     par,
                 );
-                for (gb, col) in g[b].iter_mut().zip(dz.chunks_exact(rows)) {
-                    *gb = col.iter().sum();
-                }
+                crate::kernels::column_sums(dz, rows, &mut g[b]);
             }
             let w_mat = MatRef::from_column_major_slice(&self.params[w], fan_in, fan_out);
             if l > 0 {
@@ -290,11 +288,7 @@ impl Mlp {
                     1.0f32,
                     par,
                 );
-                for (d, y) in dx.iter_mut().zip(x) {
-                    if *y <= 0.0 {
-                        *d = 0.0;
-                    }
-                }
+                crate::kernels::relu_mask(dx, x);
                 std::mem::swap(&mut dz_buf, &mut dx_buf);
             } else if let Some(ig) = input_grad.take() {
                 let cols = ig.out.len() / rows;

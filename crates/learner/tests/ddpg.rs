@@ -243,6 +243,9 @@ fn same_seed_same_parameters_bit_for_bit() {
         .unwrap();
     let (a, b) = pool.install(|| (run(2), run(2)));
     assert_eq!(a, b);
+    // Two threads split the update into branches that each run sequentially: the result is
+    // the one-thread result, bit for bit.
+    assert_eq!(a, run(1));
 }
 
 #[test]

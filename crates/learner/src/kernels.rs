@@ -1,0 +1,121 @@
+//! Element-wise kernels of the update (Adam, bias sums, activation masks), written so that
+//! the compiler vectorises them, and compiled twice on x86-64: for the baseline target and
+//! with AVX2, picked at run time. Both versions do the same IEEE operations in the same order
+//! (no fused multiply-add), so results are bit-identical whichever runs.
+
+/// Dispatches `$body` to an AVX2 copy of itself when the CPU has it.
+macro_rules! multiversion {
+    ($(#[$meta:meta])* pub fn $name:ident($($arg:ident: $ty:ty),* $(,)?) $body:block) => {
+        $(#[$meta])*
+        pub fn $name($($arg: $ty),*) {
+            #[inline(always)]
+            fn generic($($arg: $ty),*) $body
+            #[cfg(target_arch = "x86_64")]
+            {
+                #[target_feature(enable = "avx2")]
+                unsafe fn avx2($($arg: $ty),*) {
+                    generic($($arg),*)
+                }
+                if std::arch::is_x86_feature_detected!("avx2") {
+                    // SAFETY: the CPU supports AVX2 (checked just above).
+                    return unsafe { avx2($($arg),*) };
+                }
+            }
+            generic($($arg),*)
+        }
+    };
+}
+
+multiversion! {
+    /// One Adam step over all parameters (see [`crate::Adam::step`] for the formula).
+    #[allow(clippy::too_many_arguments)]
+    pub fn adam_step(
+        params: &mut [f32],
+        grads: &[f32],
+        m: &mut [f32],
+        v: &mut [f32],
+        beta1: f32,
+        beta2: f32,
+        step_size: f32,
+        inv_sqrt_bias2: f32,
+        eps: f32,
+    ) {
+        let n = params.len();
+        let (grads, m, v) = (&grads[..n], &mut m[..n], &mut v[..n]);
+        for i in 0..n {
+            let g = grads[i];
+            let mi = beta1 * m[i] + (1.0 - beta1) * g;
+            let vi = beta2 * v[i] + (1.0 - beta2) * g * g;
+            m[i] = mi;
+            v[i] = vi;
+            params[i] -= step_size * mi / (vi.sqrt() * inv_sqrt_bias2 + eps);
+        }
+    }
+}
+
+multiversion! {
+    /// `out[j] = Σ_r dz[j · rows + r]` for every column `j` (bias gradients), summed in 16
+    /// interleaved lanes so that the loop vectorises; the order is fixed, so it is
+    /// deterministic.
+    pub fn column_sums(dz: &[f32], rows: usize, out: &mut [f32]) {
+        for (j, o) in out.iter_mut().enumerate() {
+            let col = &dz[j * rows..(j + 1) * rows];
+            let mut lanes = [0.0f32; 16];
+            let mut chunks = col.chunks_exact(16);
+            for c in &mut chunks {
+                for k in 0..16 {
+                    lanes[k] += c[k];
+                }
+            }
+            for (k, x) in chunks.remainder().iter().enumerate() {
+                lanes[k] += x;
+            }
+            // Pairwise reduction of the lanes.
+            let mut width = 8;
+            while width > 0 {
+                for k in 0..width {
+                    lanes[k] += lanes[k + width];
+                }
+                width /= 2;
+            }
+            *o = lanes[0];
+        }
+    }
+}
+
+multiversion! {
+    /// `d = 0` where the ReLU output `y` was not positive.
+    pub fn relu_mask(d: &mut [f32], y: &[f32]) {
+        let n = d.len();
+        let y = &y[..n];
+        for i in 0..n {
+            d[i] = if y[i] > 0.0 { d[i] } else { 0.0 };
+        }
+    }
+}
+
+multiversion! {
+    /// `y = max(y + b, 0)` over one column.
+    pub fn bias_relu(col: &mut [f32], b: f32) {
+        for v in col.iter_mut() {
+            *v = (*v + b).max(0.0);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn column_sums_match_a_plain_sum() {
+        let rows = 37;
+        let dz: Vec<f32> = (0..rows * 3).map(|i| (i as f32 * 0.37).sin()).collect();
+        let mut out = [0.0f32; 3];
+        column_sums(&dz, rows, &mut out);
+        for j in 0..3 {
+            let plain: f64 = dz[j * rows..(j + 1) * rows].iter().map(|x| *x as f64).sum();
+            assert!((out[j] as f64 - plain).abs() < 1e-5);
+        }
+    }
+}
