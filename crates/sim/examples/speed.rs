@@ -14,6 +14,9 @@ fn main() {
         "/../../configs/robots/panda.urdf"
     )
     .into();
+    if let Ok(i) = std::env::var("HERD_SIM_ITERATIONS") {
+        config.physics.solver_iterations = i.parse().expect("iterations");
+    }
     for b in bench::bench_all(&config, steps).expect("bench") {
         println!(
             "{:<11} one env, one thread: {:>6.0} steps/s   VecEnv {} envs on {} threads: {:>6.0} steps/s",

@@ -224,7 +224,8 @@ pub struct PhysicsConfig {
     /// substeps. Default 2 (dt = 20 ms; see the crate docs for why it is stable).
     pub substeps: usize,
     /// rapier solver iterations per physics step; each is a TGS sub-step with its own
-    /// integration (dt / iterations = 6.7 ms by default). Default 3.
+    /// integration (dt / iterations = 4 ms by default). Default 5 (with 3, a block resting on
+    /// another jitters by millimetres).
     pub solver_iterations: usize,
     /// Projected Gauss-Seidel sweeps inside each solver iteration. Default 4: the seven coupled
     /// arm motors of the multibody need them (with rapier's default of 1 the base joint rings
@@ -239,7 +240,7 @@ pub struct PhysicsConfig {
     pub length_unit: f64,
     /// Natural frequency (Hz) and damping ratio of the contact constraints' softness (rapier
     /// defaults 30 Hz and 10, for piles; a firm grasp of light fingers needs stiffer contacts).
-    /// Default 120 Hz and 1.
+    /// Default 120 Hz and 10.
     pub contact_frequency: f64,
     pub contact_damping_ratio: f64,
 }
@@ -249,13 +250,13 @@ impl Default for PhysicsConfig {
         PhysicsConfig {
             control_period: 0.04,
             substeps: 2,
-            solver_iterations: 3,
+            solver_iterations: 5,
             pgs_iterations: 4,
             gravity: -9.81,
             max_object_speed: 20.0,
             length_unit: 0.1,
             contact_frequency: 120.0,
-            contact_damping_ratio: 1.0,
+            contact_damping_ratio: 10.0,
         }
     }
 }

@@ -405,7 +405,18 @@ impl ArmEnv {
         let goal: Vec<f64> = match self.config.task {
             Task::Reach => sample(rng).to_vec(),
             Task::Stack => {
-                let spot = sample(rng);
+                // The tower spot keeps clear of the blocks' start positions (else the first
+                // block would be put onto another one); 100 draws at most.
+                let mut spot = sample(rng);
+                for _ in 0..100 {
+                    let clear = placed.iter().all(|p| {
+                        ((spot[0] - p[0]).powi(2) + (spot[1] - p[1]).powi(2)).sqrt() >= min_distance
+                    });
+                    if clear {
+                        break;
+                    }
+                    spot = sample(rng);
+                }
                 let size = 2.0 * rest;
                 (0..self.world.objects.len())
                     .flat_map(|i| [spot[0], spot[1], table_z + rest + size * i as f64])
@@ -657,6 +668,12 @@ impl Env for ArmEnv {
 
     fn goal_reward(&self) -> Option<Box<dyn GoalReward>> {
         Some(Box::new(self.reward))
+    }
+
+    fn override_desired_goal(&mut self, goal: &[f32]) -> Option<GoalObs> {
+        let goal: Vec<f64> = goal.iter().map(|g| *g as f64).collect();
+        self.set_desired_goal(&goal).ok()?;
+        Some(self.observe())
     }
 }
 

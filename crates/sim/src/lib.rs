@@ -18,7 +18,7 @@
 //! * [`VecEnv`] — several environments stepped in parallel on a rayon pool of explicit size.
 //! * [`Scene`] — plain serde data of every shape (links, fingers, table, objects, goal
 //!   markers) for recordings; [`render_png`] draws front and top orthographic views.
-//! * [`bench`] — environment steps per second per task, for `cargo xtask bench`.
+//! * [`bench`](mod@bench) — environment steps per second per task, for `cargo xtask bench`.
 //!
 //! ## World, frames and units
 //! Z up, metres, kilograms, seconds; gravity (0, 0, -9.81). The floor is z = 0. The table is
@@ -35,12 +35,13 @@
 //!
 //! ## Stepping, and why it is stable
 //! One control step is 0.04 s (25 Hz, as Fetch) = 2 physics steps of dt = 20 ms, each solved
-//! with 3 TGS sub-steps (6.7 ms) of 4 projected Gauss–Seidel sweeps. The joint motors and
+//! with 5 TGS sub-steps (4 ms) of 4 projected Gauss–Seidel sweeps. The joint motors and
 //! contacts are implicit soft constraints, so stiff position gains (1e4 N m/rad) stay stable at
-//! this step; the 4 sweeps are what makes the seven coupled arm motors converge (with one
+//! this step; 5 sub-steps keep a block resting on another still (with 3 it jitters by
+//! millimetres); the 4 sweeps are what makes the seven coupled arm motors converge (with one
 //! sweep the base joint rings for a second after each move, at any gain). Contacts are made
-//! stiffer than rapier's pile-friendly defaults (120 Hz, damping ratio 1; 240 Hz against fixed
-//! bodies), the length unit is 0.1 m (0.5 mm slop), friction also acts in the bias pass (else
+//! stiffer than rapier's defaults (120 Hz instead of 30 Hz, damping ratio 10; 240 Hz against
+//! fixed bodies), the length unit is 0.1 m (0.5 mm slop), friction also acts in the bias pass (else
 //! a squeezed block creeps out of the grasp), depenetration may reach 3 m/s, and soft CCD
 //! (3 cm) creates contacts ahead of a hand moving 2.5 cm per physics step. Measured (tests):
 //! a resting block drifts 0.004 mm in 10 s; a grasped block lifted 10 cm slips < 1 mm in 5 s;

@@ -111,6 +111,13 @@ fn objects_and_goals_are_sampled_as_in_fetch() {
             match task {
                 Task::Reach => assert!((goal[2] - home[2]).abs() <= params.target_range + 1e-9),
                 Task::Stack => {
+                    for p in &objects {
+                        let d = ((goal[0] - p[0]).powi(2) + (goal[1] - p[1]).powi(2)).sqrt();
+                        assert!(
+                            d >= 0.1 - 1e-6,
+                            "{task} seed {seed}: tower spot {d} m from a block"
+                        );
+                    }
                     for (i, g) in goal.chunks(3).enumerate() {
                         assert_eq!((g[0], g[1]), (goal[0], goal[1]), "a tower");
                         assert!((g[2] - (table_z + 0.025 + 0.05 * i as f64)).abs() < 1e-9);

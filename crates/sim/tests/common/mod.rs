@@ -25,6 +25,15 @@ pub fn config(task: Task) -> ArmEnvConfig {
     if let Ok(s) = std::env::var("HERD_SIM_DAMPING") {
         config.gains.arm_damping = s.parse().unwrap();
     }
+    if let Ok(s) = std::env::var("HERD_SIM_CONTACT_ZETA") {
+        config.physics.contact_damping_ratio = s.parse().unwrap();
+    }
+    if let Ok(s) = std::env::var("HERD_SIM_CONTACT_HZ") {
+        config.physics.contact_frequency = s.parse().unwrap();
+    }
+    if let Ok(s) = std::env::var("HERD_SIM_FINGER_FORCE") {
+        config.gains.finger_max_force = s.parse().unwrap();
+    }
     if let Ok(s) = std::env::var("HERD_SIM_MAX_TORQUE") {
         config.gains.arm_max_torque = s.parse().unwrap();
     }
