@@ -19,8 +19,13 @@ fn main() {
     }
     for b in bench::bench_all(&config, steps).expect("bench") {
         println!(
-            "{:<11} one env, one thread: {:>6.0} steps/s   VecEnv {} envs on {} threads: {:>6.0} steps/s",
-            b.task, b.steps_per_s, b.vec_envs, b.vec_threads, b.vec_steps_per_s
+            "{:<11} one env, one thread: {:>6.0} steps/s ({:>6.0} per CPU-second)   VecEnv {} envs on {} threads: {:>6.0} steps/s",
+            b.task,
+            b.steps_per_s,
+            b.steps_per_cpu_s.unwrap_or(f64::NAN),
+            b.vec_envs,
+            b.vec_threads,
+            b.vec_steps_per_s
         );
     }
 }

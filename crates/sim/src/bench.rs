@@ -10,13 +10,17 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::{ArmEnv, ArmEnvConfig, SimError, Task, VecEnv};
 
-/// Throughput of one task.
-#[derive(Debug, Clone, PartialEq)]
+/// Throughput of one task (serialisable, for `--json` output).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct EnvBench {
     /// snake_case task name.
     pub task: String,
-    /// Environment steps per second, one environment on one thread.
+    /// Environment steps per second, one environment on one thread (wall clock).
     pub steps_per_s: f64,
+    /// The same run per second of CPU time of the stepping thread (Linux
+    /// `/proc/thread-self/schedstat`; `None` elsewhere): what one uncontended core gives when
+    /// other processes share the machine.
+    pub steps_per_cpu_s: Option<f64>,
     /// Total environment steps per second of a [`VecEnv`] of `vec_envs` environments on
     /// `vec_threads` threads.
     pub vec_steps_per_s: f64,
@@ -48,9 +52,14 @@ pub fn bench_task(config: &ArmEnvConfig, steps: usize) -> Result<EnvBench, SimEr
         }
     };
     run(&mut env, 50, &mut rng);
+    let cpu_start = thread_cpu_seconds();
     let start = Instant::now();
     run(&mut env, steps, &mut rng);
     let steps_per_s = steps as f64 / start.elapsed().as_secs_f64();
+    let steps_per_cpu_s = match (cpu_start, thread_cpu_seconds()) {
+        (Some(a), Some(b)) if b > a => Some(steps as f64 / (b - a)),
+        _ => None,
+    };
 
     let (vec_envs, vec_threads) = (2, 2);
     let mut vec_env = VecEnv::new(config, vec_envs, vec_threads)?;
@@ -72,6 +81,7 @@ pub fn bench_task(config: &ArmEnvConfig, steps: usize) -> Result<EnvBench, SimEr
     Ok(EnvBench {
         task: config.task.name().to_string(),
         steps_per_s,
+        steps_per_cpu_s,
         vec_steps_per_s,
         vec_envs,
         vec_threads,
@@ -95,4 +105,11 @@ pub fn bench_all(base: &ArmEnvConfig, steps: usize) -> Result<Vec<EnvBench>, Sim
             )
         })
         .collect()
+}
+
+/// CPU time of the calling thread in seconds (Linux only).
+fn thread_cpu_seconds() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let nanos: f64 = text.split_whitespace().next()?.parse().ok()?;
+    Some(nanos * 1e-9)
 }

@@ -54,7 +54,7 @@ fn pick_and_place(env: &mut ArmEnv, i: usize, target: [f64; 3], release: bool) -
     used += n;
     if release {
         for _ in 0..3 {
-            last = env.step(&action_toward(env, target, 1.0));
+            env.step(&action_toward(env, target, 1.0));
             used += 1;
         }
         let (n, step) = go(env, [target[0], target[1], target[2] + 0.06], 1.0, 0.01, 6);
