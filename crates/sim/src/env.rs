@@ -482,9 +482,10 @@ impl ArmEnv {
         if self.config.task.fingers_locked() {
             0.0
         } else {
-            // Fetch: positive opens (up to the finger limit), zero or negative closes fully;
-            // the force cap of the finger motors sets the grip force.
-            self.world.arm.finger_upper[0] * (value.clamp(0.0, 1.0) as f64)
+            // As Fetch: the command is each finger's position target in metres, clipped to
+            // the joint range (so >= 0.04 opens fully and <= 0 closes); the force cap of the
+            // finger motors sets the grip force.
+            (value as f64).clamp(0.0, self.world.arm.finger_upper[0])
         }
     }
 

@@ -53,8 +53,9 @@
 //! QP step of `herd-kinematics` per control step moves the commanded posture toward it with
 //! the tool pointing down at a fixed yaw; the motors track the commanded posture with a
 //! gravity feed-forward (`target + tau_gravity / stiffness`, from rapier's link Jacobians).
-//! The gripper command opens the fingers in proportion to `max(action[3], 0)`; zero or less
-//! closes them with a 20 N force cap per finger; the second finger is coupled to the first
+//! The gripper command is, as in Fetch, each finger's position target in metres clipped to
+//! the joint range (0.04 m or more opens fully; zero or less closes, with a 20 N force cap
+//! per finger); the second finger is coupled to the first
 //! (URDF `<mimic>`). Reach, Push and Slide keep the fingers closed. Joint mode: joint target
 //! increments of `action[i] × 0.05 rad`, then the gripper command.
 //!

@@ -280,3 +280,26 @@ fn diverged_physics_truncates_with_the_last_valid_observation() {
     env.reset(Some(3));
     assert!(!env.step(&[0.0; 4]).info.diverged);
 }
+
+#[test]
+fn gripper_command_is_the_finger_target_in_metres_as_in_fetch() {
+    let mut env = env(Task::PickPlace);
+    env.reset(Some(1));
+    for (command, opening) in [(0.02f32, 0.04), (0.5, 0.08), (-0.3, 0.0), (0.04, 0.08)] {
+        for _ in 0..8 {
+            env.step(&[0.0, 0.0, 0.0, command]);
+        }
+        assert!(
+            (env.finger_opening() - opening).abs() < 1e-3,
+            "command {command}: opening {}",
+            env.finger_opening()
+        );
+    }
+    // Push keeps the fingers closed whatever the command.
+    let mut push = common::env(Task::Push);
+    push.reset(Some(1));
+    for _ in 0..8 {
+        push.step(&[0.0, 0.0, 0.0, 1.0]);
+    }
+    assert!(push.finger_opening() < 1e-3);
+}
