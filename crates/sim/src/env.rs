@@ -345,7 +345,9 @@ impl ArmEnv {
         Ok(())
     }
 
-    /// Steps with an action, rejecting a slice of the wrong length.
+    /// Steps with an action, rejecting a slice of the wrong length. Entries are clipped to
+    /// [-1, 1] and non-finite entries count as 0 (the gripper entry is clipped to the finger
+    /// range instead, see the crate docs).
     pub fn try_step(&mut self, action: &[f32]) -> Result<Step, SimError> {
         let expected = self.spec.action.slice_len();
         if action.len() != expected {

@@ -55,8 +55,8 @@
 //! gravity feed-forward (`target + tau_gravity / stiffness`, from rapier's link Jacobians).
 //! The gripper command is, as in Fetch, each finger's position target in metres clipped to
 //! the joint range (0.04 m or more opens fully; zero or less closes, with a 20 N force cap
-//! per finger); the second finger is coupled to the first
-//! (URDF `<mimic>`). Reach, Push and Slide keep the fingers closed. Joint mode: joint target
+//! per finger); the second finger is coupled to the first, as the
+//! Panda's `<mimic>` says (the coupling is applied to any robot's two finger joints). Reach, Push and Slide keep the fingers closed. Joint mode: joint target
 //! increments of `action[i] × 0.05 rad`, then the gripper command.
 //!
 //! Must not depend on the learner, the buffers, the demonstrator or the runner; it reads only
@@ -65,7 +65,8 @@
 //! ## Limitations
 //! The arm does not collide with itself (self-contacts are disabled; adjacent links overlap by
 //! design). URDF joint efforts are not used: every arm motor has one torque cap (100 N m).
-//! A hand pressing a block onto the table can push it in transiently by up to ~1.5 cm. Physics
+//! A hand pressing a block onto the table can push it in transiently by up to ~2 cm (never
+//! through it: the 10,000-step random runs check that centres stay above the top). Physics
 //! is single precision (rapier `f32`). Observed velocities of a resting object held in a
 //! grasp include rapier's small bias velocities (mm/s). Slide's goals mostly lie out of the
 //! arm's reach, as in Fetch (only the puck gets there). [`herd_core::Env::step`] panics on an

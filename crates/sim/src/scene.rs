@@ -35,7 +35,15 @@ pub struct SceneShape {
     pub color: [f32; 4],
 }
 
-/// Every shape of the world at one instant. Serialises to JSON as
+/// Every shape of the world at one instant (one entry per collider, grouped by `name`).
+///
+/// Mapping to herd-record's `SceneFrame` (Foxglove primitives take full sizes): a
+/// [`ShapeKind::Box`] is a cube of size `2 half_extents`; a [`ShapeKind::Cylinder`] a
+/// cylinder of size `(2 r, 2 r, 2 half_height)` with both scales 1, axis along local z as
+/// here; a [`ShapeKind::Sphere`] a sphere of size `2 r`; a [`ShapeKind::Capsule`] a cylinder
+/// plus two spheres at `±half_height` along local z. Poses are world poses (frame `world`).
+/// The Panda URDF uses boxes and cylinders only.
+/// Serialises to JSON as
 /// `{"entities": [{"name", "kind": {"type": "box" | "cylinder" | "sphere" | "capsule", ..},
 /// "translation", "rotation", "color"}]}`.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
