@@ -1,4 +1,5 @@
-//! A bad robot file fails with an error naming the file and the element.
+//! Robot files: a bad one fails with an error naming the file and the element; another arm
+//! (renamed, or a different 6-DoF serial chain) loads and is controlled.
 
 mod common;
 
@@ -85,4 +86,60 @@ fn missing_tip_link_or_finger_joint_names_the_element() {
     config.robot.urdf = "/nonexistent/robot.urdf".into();
     let message = ArmEnv::new(config).err().unwrap().to_string();
     assert!(message.contains("/nonexistent/robot.urdf"), "{message}");
+}
+
+#[test]
+fn the_robot_is_a_config_value_not_a_constant() {
+    // The same arm under other names (and without the `<mimic>` tag) loads once the config
+    // names its base, tip and finger elements.
+    let text = panda()
+        .replace("panda_", "arm_")
+        .replace("<mimic joint=\"arm_finger_joint1\"/>", "");
+    let path = write("renamed_arm.urdf", &text);
+    let mut config = common::config(Task::PickPlace);
+    config.robot.urdf = path;
+    config.robot.base_link = "arm_link0".into();
+    config.robot.tip_link = "arm_tcp".into();
+    config.robot.finger_joints = ["arm_finger_joint1".into(), "arm_finger_joint2".into()];
+    config.robot.base_position = [0.0, 0.0, 0.45];
+    let mut env = ArmEnv::new(config).expect("renamed robot loads");
+    herd_core::Env::reset(&mut env, Some(3));
+    let start = env.gripper_position();
+    for _ in 0..10 {
+        herd_core::Env::step(&mut env, &[0.0, 0.0, -0.5, 1.0]);
+    }
+    let end = env.gripper_position();
+    assert!(
+        start[2] - end[2] > 0.1,
+        "tool moved from {start:?} to {end:?}"
+    );
+}
+
+#[test]
+fn another_serial_arm_loads_and_tracks_the_tool() {
+    let mut config = common::config(Task::PickPlace);
+    config.robot.urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/six_dof_arm.urdf").into();
+    config.robot.base_link = "base_link".into();
+    config.robot.tip_link = "tcp".into();
+    config.robot.finger_joints = ["finger_left_joint".into(), "finger_right_joint".into()];
+    // No rest posture: the middle of each joint's range.
+    config.robot.rest_posture = Vec::new();
+    let mut env = ArmEnv::new(config).expect("6-dof arm loads");
+    assert_eq!(env.joint_state().0.len(), 6);
+    herd_core::Env::reset(&mut env, Some(3));
+    let home = env.home_tool_position();
+    assert!(
+        common::distance(env.gripper_position(), home) < 2e-3,
+        "starts at home: {:?} vs {home:?}",
+        env.gripper_position()
+    );
+    let goal = [home[0] + 0.05, home[1] - 0.05, home[2] - 0.1];
+    common::move_to(&mut env, goal, 1.0, 20, 15);
+    let error = common::distance(env.gripper_position(), goal);
+    assert!(
+        error < 2e-3,
+        "tool at {:?}, goal {goal:?} ({:.2} mm)",
+        env.gripper_position(),
+        error * 1e3
+    );
 }
