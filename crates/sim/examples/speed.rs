@@ -17,6 +17,9 @@ fn main() {
     if let Ok(i) = std::env::var("HERD_SIM_ITERATIONS") {
         config.physics.solver_iterations = i.parse().expect("iterations");
     }
+    if let Ok(i) = std::env::var("HERD_SIM_PGS") {
+        config.physics.pgs_iterations = i.parse().expect("pgs iterations");
+    }
     for b in bench::bench_all(&config, steps).expect("bench") {
         println!(
             "{:<11} one env, one thread: {:>6.0} steps/s ({:>6.0} per CPU-second)   VecEnv {} envs on {} threads: {:>6.0} steps/s",

@@ -1,5 +1,10 @@
 //! Helpers shared by the integration tests: configs pointing at the workspace's robot, and a
 //! proportional Cartesian driver.
+//!
+//! For tuning, `config` reads optional overrides from the environment: `HERD_SIM_SUBSTEPS`,
+//! `HERD_SIM_ITERATIONS`, `HERD_SIM_PGS`, `HERD_SIM_DAMPING`, `HERD_SIM_CONTACT_ZETA`,
+//! `HERD_SIM_CONTACT_HZ`, `HERD_SIM_FINGER_FORCE`, `HERD_SIM_MAX_TORQUE`,
+//! `HERD_SIM_STIFFNESS` (unset: the defaults under test).
 #![allow(dead_code)]
 
 use herd_core::{Env, Step};
@@ -21,6 +26,9 @@ pub fn config(task: Task) -> ArmEnvConfig {
     }
     if let Ok(s) = std::env::var("HERD_SIM_ITERATIONS") {
         config.physics.solver_iterations = s.parse().unwrap();
+    }
+    if let Ok(s) = std::env::var("HERD_SIM_PGS") {
+        config.physics.pgs_iterations = s.parse().unwrap();
     }
     if let Ok(s) = std::env::var("HERD_SIM_DAMPING") {
         config.gains.arm_damping = s.parse().unwrap();
