@@ -20,7 +20,12 @@ pub struct Batch {
 
 impl Batch {
     /// An empty batch with room for `rows` rows.
-    pub fn with_capacity(observation_dim: usize, goal_dim: usize, action_dim: usize, rows: usize) -> Self {
+    pub fn with_capacity(
+        observation_dim: usize,
+        goal_dim: usize,
+        action_dim: usize,
+        rows: usize,
+    ) -> Self {
         Batch {
             observation_dim,
             goal_dim,

@@ -73,6 +73,13 @@ pub trait Env: Send {
     fn goal_reward(&self) -> Option<Box<dyn GoalReward>> {
         None
     }
+
+    /// Replaces the desired goal of the running episode and returns the new observation, for
+    /// environments that support it (resets to demonstration states use it); `None` where
+    /// the task cannot take an arbitrary goal.
+    fn override_desired_goal(&mut self, _goal: &[f32]) -> Option<GoalObs> {
+        None
+    }
 }
 
 /// Anything that maps an observation to an action: a learned actor, a scripted demonstrator.

@@ -38,16 +38,27 @@ impl Episode {
         check_len("observation", spec.observation_dim, first.observation.len())?;
         check_len("achieved_goal", spec.goal_dim, first.achieved_goal.len())?;
         episode.observations.extend_from_slice(&first.observation);
-        episode.achieved_goals.extend_from_slice(&first.achieved_goal);
+        episode
+            .achieved_goals
+            .extend_from_slice(&first.achieved_goal);
         Ok(episode)
     }
 
     /// Appends a step: the action taken in the current last state (whose desired goal was
     /// `desired_goal`) and its result.
-    pub fn push(&mut self, desired_goal: &[f32], action: &[f32], step: &Step) -> Result<(), CoreError> {
+    pub fn push(
+        &mut self,
+        desired_goal: &[f32],
+        action: &[f32],
+        step: &Step,
+    ) -> Result<(), CoreError> {
         check_len("desired_goal", self.goal_dim, desired_goal.len())?;
         check_len("action", self.action_dim, action.len())?;
-        check_len("observation", self.observation_dim, step.obs.observation.len())?;
+        check_len(
+            "observation",
+            self.observation_dim,
+            step.obs.observation.len(),
+        )?;
         check_len("achieved_goal", self.goal_dim, step.obs.achieved_goal.len())?;
         self.desired_goals.extend_from_slice(desired_goal);
         self.actions.extend_from_slice(action);
@@ -56,7 +67,8 @@ impl Episode {
         self.is_success.push(step.info.is_success);
         self.truncated = step.truncated;
         self.observations.extend_from_slice(&step.obs.observation);
-        self.achieved_goals.extend_from_slice(&step.obs.achieved_goal);
+        self.achieved_goals
+            .extend_from_slice(&step.obs.achieved_goal);
         Ok(())
     }
 
@@ -99,8 +111,16 @@ impl Episode {
         if t == 0 {
             return Err(CoreError::EmptyEpisode);
         }
-        check_len("observations", (t + 1) * self.observation_dim, self.observations.len())?;
-        check_len("achieved_goals", (t + 1) * self.goal_dim, self.achieved_goals.len())?;
+        check_len(
+            "observations",
+            (t + 1) * self.observation_dim,
+            self.observations.len(),
+        )?;
+        check_len(
+            "achieved_goals",
+            (t + 1) * self.goal_dim,
+            self.achieved_goals.len(),
+        )?;
         check_len("desired_goals", t * self.goal_dim, self.desired_goals.len())?;
         check_len("actions", t * self.action_dim, self.actions.len())?;
         check_len("terminated", t, self.terminated.len())?;
@@ -136,7 +156,11 @@ mod tests {
     }
 
     fn obs(v: f32) -> GoalObs {
-        GoalObs { observation: vec![v, -v], achieved_goal: vec![v], desired_goal: vec![9.0] }
+        GoalObs {
+            observation: vec![v, -v],
+            achieved_goal: vec![v],
+            desired_goal: vec![9.0],
+        }
     }
 
     #[test]
@@ -144,7 +168,13 @@ mod tests {
         let s = spec();
         let mut e = Episode::start(&s, &obs(0.0)).unwrap();
         for t in 1..=3 {
-            let step = Step { obs: obs(t as f32), reward: -1.0, terminated: false, truncated: t == 3, info: Info::default() };
+            let step = Step {
+                obs: obs(t as f32),
+                reward: -1.0,
+                terminated: false,
+                truncated: t == 3,
+                info: Info::default(),
+            };
             e.push(&[9.0], &[0.5], &step).unwrap();
         }
         assert_eq!(e.len(), 3);
@@ -159,13 +189,29 @@ mod tests {
     fn wrong_lengths_are_refused() {
         let s = spec();
         let mut e = Episode::start(&s, &obs(0.0)).unwrap();
-        let step = Step { obs: obs(1.0), reward: 0.0, terminated: false, truncated: false, info: Info::default() };
+        let step = Step {
+            obs: obs(1.0),
+            reward: 0.0,
+            terminated: false,
+            truncated: false,
+            info: Info::default(),
+        };
         assert_eq!(
             e.push(&[9.0], &[0.5, 0.5], &step),
-            Err(CoreError::Length { what: "action", expected: 1, found: 2 })
+            Err(CoreError::Length {
+                what: "action",
+                expected: 1,
+                found: 2
+            })
         );
         e.push(&[9.0], &[0.5], &step).unwrap();
         e.rewards[0] = f32::NAN;
-        assert_eq!(e.validate(), Err(CoreError::NotFinite { what: "rewards", index: 0 }));
+        assert_eq!(
+            e.validate(),
+            Err(CoreError::NotFinite {
+                what: "rewards",
+                index: 0
+            })
+        );
     }
 }

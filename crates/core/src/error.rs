@@ -18,10 +18,18 @@ pub enum CoreError {
     NotFinite { what: &'static str, index: usize },
 }
 
-pub(crate) fn check_len(what: &'static str, expected: usize, found: usize) -> Result<(), CoreError> {
+pub(crate) fn check_len(
+    what: &'static str,
+    expected: usize,
+    found: usize,
+) -> Result<(), CoreError> {
     if expected == found {
         Ok(())
     } else {
-        Err(CoreError::Length { what, expected, found })
+        Err(CoreError::Length {
+            what,
+            expected,
+            found,
+        })
     }
 }

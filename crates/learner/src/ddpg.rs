@@ -684,6 +684,16 @@ impl Ddpg {
         Ok((stats, actor_due))
     }
 
+    /// Switches Nair et al.'s behaviour cloning (and Q-filter) on or off.
+    pub fn set_behaviour_cloning(&mut self, bc: Option<BehaviourCloning>) {
+        self.config.behaviour_cloning = bc;
+    }
+
+    /// Sets Zuo et al.'s supervised critic loss (active only in updates that ask for it).
+    pub fn set_supervised_critic(&mut self, sup: Option<SupervisedCritic>) {
+        self.config.supervised_critic = sup;
+    }
+
     /// Computes the losses and gradients of an update without applying them (diagnostics and
     /// gradient checks); [`Ddpg::critic_gradient`] and [`Ddpg::actor_gradient`] read them.
     pub fn compute_gradients(

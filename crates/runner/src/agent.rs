@@ -1,13 +1,15 @@
 //! The learner behind a run, continuous (DDPG/TD3) or discrete (DQN), and its exploration.
 
 use herd_core::{ActionSpace, Batch, EnvSpec};
-use herd_learner::{Ddpg, DdpgConfig, Dqn, DqnConfig, NormSettings, Normalizer, TdLoss, Td3Options, TensorMap};
+use herd_learner::{
+    Ddpg, DdpgConfig, Dqn, DqnConfig, NormSettings, Normalizer, Td3Options, TdLoss, TensorMap,
+};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
-use crate::config::{AlgoConfig, Exploration, NoiseKind, TargetUpdate};
 use crate::RunError;
+use crate::config::{AlgoConfig, Exploration, NoiseKind, TargetUpdate};
 
 /// Figures of one update, common to both learners.
 #[derive(Debug, Clone, Copy, Default)]
@@ -23,7 +25,10 @@ pub struct StepStats {
 /// A learner.
 #[derive(Debug, Clone)]
 pub enum Agent {
-    Ddpg { learner: Box<Ddpg>, target_update: TargetUpdate },
+    Ddpg {
+        learner: Box<Ddpg>,
+        target_update: TargetUpdate,
+    },
     Dqn(Box<Dqn>),
 }
 
@@ -33,7 +38,13 @@ fn discount(gamma: Option<f32>, spec: &EnvSpec) -> f32 {
 
 impl Agent {
     /// Builds the learner the config asks for, sized for `spec`.
-    pub fn new(algo: &AlgoConfig, spec: &EnvSpec, batch_size: usize, threads: usize, seed: u64) -> Result<Self, RunError> {
+    pub fn new(
+        algo: &AlgoConfig,
+        spec: &EnvSpec,
+        batch_size: usize,
+        threads: usize,
+        seed: u64,
+    ) -> Result<Self, RunError> {
         match (algo, spec.action) {
             (
                 AlgoConfig::Ddpg {
@@ -63,7 +74,10 @@ impl Agent {
                     action_l2: *action_l2,
                     target_clip: clip_target.then(|| (-1.0 / (1.0 - gamma), 0.0)),
                     max_u,
-                    norm: NormSettings { enabled: *normalize, ..NormSettings::default() },
+                    norm: NormSettings {
+                        enabled: *normalize,
+                        ..NormSettings::default()
+                    },
                     td3: td3.then(Td3Options::default),
                     behaviour_cloning: None,
                     supervised_critic: None,
@@ -71,9 +85,24 @@ impl Agent {
                     threads,
                     seed,
                 };
-                Ok(Agent::Ddpg { learner: Box::new(Ddpg::new(config)?), target_update: *target_update })
+                Ok(Agent::Ddpg {
+                    learner: Box::new(Ddpg::new(config)?),
+                    target_update: *target_update,
+                })
             }
-            (AlgoConfig::Dqn { hidden, lr, gamma, polyak, double_dqn, huber, clip_target, normalize }, ActionSpace::Discrete { n }) => {
+            (
+                AlgoConfig::Dqn {
+                    hidden,
+                    lr,
+                    gamma,
+                    polyak,
+                    double_dqn,
+                    huber,
+                    clip_target,
+                    normalize,
+                },
+                ActionSpace::Discrete { n },
+            ) => {
                 let gamma = discount(*gamma, spec);
                 let config = DqnConfig {
                     observation_dim: spec.observation_dim,
@@ -84,30 +113,73 @@ impl Agent {
                     gamma,
                     polyak: *polyak,
                     double_dqn: *double_dqn,
-                    loss: if *huber { TdLoss::Huber } else { TdLoss::MeanSquared },
+                    loss: if *huber {
+                        TdLoss::Huber
+                    } else {
+                        TdLoss::MeanSquared
+                    },
                     target_clip: clip_target.then(|| (-1.0 / (1.0 - gamma), 0.0)),
-                    norm: NormSettings { enabled: *normalize, ..NormSettings::default() },
+                    norm: NormSettings {
+                        enabled: *normalize,
+                        ..NormSettings::default()
+                    },
                     batch_capacity: batch_size,
                     threads,
                     seed,
                 };
                 Ok(Agent::Dqn(Box::new(Dqn::new(config)?)))
             }
-            _ => Err(RunError::Env(format!("algorithm does not fit the action space of `{}`", spec.name))),
+            _ => Err(RunError::Env(format!(
+                "algorithm does not fit the action space of `{}`",
+                spec.name
+            ))),
+        }
+    }
+
+    /// Switches on Nair et al.'s behaviour cloning and Zuo et al.'s supervised critic loss.
+    pub fn configure_demos(
+        &mut self,
+        bc: Option<herd_learner::BehaviourCloning>,
+        supervised: Option<herd_learner::SupervisedCritic>,
+    ) -> Result<(), RunError> {
+        match self {
+            Agent::Ddpg { learner, .. } => {
+                learner.set_behaviour_cloning(bc);
+                learner.set_supervised_critic(supervised);
+                Ok(())
+            }
+            Agent::Dqn(_) if bc.is_none() && supervised.is_none() => Ok(()),
+            Agent::Dqn(_) => Err(RunError::Env(
+                "demonstration losses need a DDPG learner".into(),
+            )),
         }
     }
 
     /// Deterministic actions for `rows` envs; `q` receives Q(s, π(s)) (or max Q) per row.
-    pub fn act(&mut self, observations: &[f32], goals: &[f32], rows: usize, actions: &mut [f32], q: Option<&mut [f32]>) {
+    pub fn act(
+        &mut self,
+        observations: &[f32],
+        goals: &[f32],
+        rows: usize,
+        actions: &mut [f32],
+        q: Option<&mut [f32]>,
+    ) {
         match self {
             Agent::Ddpg { learner, .. } => learner.act(observations, goals, rows, actions, q),
             Agent::Dqn(dqn) => dqn.act(observations, goals, rows, actions, q),
         }
     }
 
-    pub fn update(&mut self, batch: &Batch, supervised_active: bool) -> Result<StepStats, herd_learner::LearnerError> {
+    pub fn update(
+        &mut self,
+        batch: &Batch,
+        supervised_active: bool,
+    ) -> Result<StepStats, herd_learner::LearnerError> {
         match self {
-            Agent::Ddpg { learner, target_update } => {
+            Agent::Ddpg {
+                learner,
+                target_update,
+            } => {
                 let s = learner.update(batch, supervised_active)?;
                 if *target_update == TargetUpdate::Update {
                     learner.update_target();
@@ -119,13 +191,19 @@ impl Agent {
                     actor_loss: s.actor_loss,
                     bc_loss: (bc && has_demo).then_some(s.bc_loss),
                     q_filter_accept: s.q_filter_accept,
-                    supervised_loss: (supervised_active && learner.config().supervised_critic.is_some()).then_some(s.supervised_loss),
+                    supervised_loss: (supervised_active
+                        && learner.config().supervised_critic.is_some())
+                    .then_some(s.supervised_loss),
                     mean_q: s.mean_q,
                 })
             }
             Agent::Dqn(dqn) => {
                 let s = dqn.update(batch)?;
-                Ok(StepStats { critic_loss: s.loss, mean_q: s.mean_q, ..Default::default() })
+                Ok(StepStats {
+                    critic_loss: s.loss,
+                    mean_q: s.mean_q,
+                    ..Default::default()
+                })
             }
         }
     }
@@ -133,7 +211,10 @@ impl Agent {
     /// The once-per-cycle target update (no-op when targets move every update).
     pub fn end_of_cycle(&mut self) {
         match self {
-            Agent::Ddpg { learner, target_update } => {
+            Agent::Ddpg {
+                learner,
+                target_update,
+            } => {
                 if *target_update == TargetUpdate::Cycle {
                     learner.update_target()
                 }
@@ -174,7 +255,11 @@ pub struct Explorer {
 
 impl Explorer {
     pub fn new(settings: &Exploration, action: ActionSpace) -> Self {
-        Explorer { settings: settings.clone(), action, ou_state: vec![0.0; action.slice_len()] }
+        Explorer {
+            settings: settings.clone(),
+            action,
+            ou_state: vec![0.0; action.slice_len()],
+        }
     }
 
     /// Resets the noise process at the start of an episode.
@@ -185,7 +270,9 @@ impl Explorer {
     /// Uniform random action.
     pub fn random_action(&self, rng: &mut ChaCha8Rng, action: &mut [f32]) {
         match self.action {
-            ActionSpace::Continuous { max_u, .. } => action.iter_mut().for_each(|a| *a = rng.random_range(-max_u..=max_u)),
+            ActionSpace::Continuous { max_u, .. } => action
+                .iter_mut()
+                .for_each(|a| *a = rng.random_range(-max_u..=max_u)),
             ActionSpace::Discrete { n } => action[0] = rng.random_range(0..n) as f32,
         }
     }

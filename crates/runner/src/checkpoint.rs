@@ -9,8 +9,8 @@ use herd_learner::{Tensor, TensorData, TensorMap};
 use safetensors::tensor::{Dtype, TensorView};
 use serde::{Deserialize, Serialize};
 
-use crate::config::TrainConfig;
 use crate::RunError;
+use crate::config::TrainConfig;
 
 /// Format tag in the metadata.
 pub const FORMAT: &str = "herd-checkpoint-1";
@@ -28,8 +28,14 @@ pub struct CheckpointMeta {
 
 /// Writes `path` atomically.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), RunError> {
-    let io = |e: std::io::Error| RunError::Io { path: path.to_path_buf(), message: e.to_string() };
-    let tmp = path.with_extension(format!("{}.tmp", path.extension().and_then(|e| e.to_str()).unwrap_or("")));
+    let io = |e: std::io::Error| RunError::Io {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    };
+    let tmp = path.with_extension(format!(
+        "{}.tmp",
+        path.extension().and_then(|e| e.to_str()).unwrap_or("")
+    ));
     {
         use std::io::Write;
         let mut f = std::fs::File::create(&tmp).map_err(io)?;
@@ -45,8 +51,12 @@ pub fn to_bytes(tensors: &TensorMap, meta: &CheckpointMeta) -> Result<Vec<u8>, S
         .iter()
         .map(|(name, t)| {
             let (dtype, bytes) = match &t.data {
-                TensorData::F32(v) => (Dtype::F32, v.iter().flat_map(|x| x.to_le_bytes()).collect()),
-                TensorData::F64(v) => (Dtype::F64, v.iter().flat_map(|x| x.to_le_bytes()).collect()),
+                TensorData::F32(v) => {
+                    (Dtype::F32, v.iter().flat_map(|x| x.to_le_bytes()).collect())
+                }
+                TensorData::F64(v) => {
+                    (Dtype::F64, v.iter().flat_map(|x| x.to_le_bytes()).collect())
+                }
             };
             (name.clone(), dtype, t.shape.clone(), bytes)
         })
@@ -54,17 +64,25 @@ pub fn to_bytes(tensors: &TensorMap, meta: &CheckpointMeta) -> Result<Vec<u8>, S
     let views = raw
         .iter()
         .map(|(name, dtype, shape, bytes)| {
-            TensorView::new(*dtype, shape.clone(), bytes).map(|v| (name.clone(), v)).map_err(|e| e.to_string())
+            TensorView::new(*dtype, shape.clone(), bytes)
+                .map(|v| (name.clone(), v))
+                .map_err(|e| e.to_string())
         })
         .collect::<Result<Vec<_>, _>>()?;
     let mut info = HashMap::new();
-    info.insert("herd".to_string(), serde_json::to_string(meta).map_err(|e| e.to_string())?);
+    info.insert(
+        "herd".to_string(),
+        serde_json::to_string(meta).map_err(|e| e.to_string())?,
+    );
     safetensors::serialize(views, Some(info)).map_err(|e| e.to_string())
 }
 
 /// Writes a checkpoint atomically.
 pub fn save(path: &Path, tensors: &TensorMap, meta: &CheckpointMeta) -> Result<(), RunError> {
-    let bytes = to_bytes(tensors, meta).map_err(|message| RunError::Checkpoint { file: path.to_path_buf(), message })?;
+    let bytes = to_bytes(tensors, meta).map_err(|message| RunError::Checkpoint {
+        file: path.to_path_buf(),
+        message,
+    })?;
     write_atomic(path, &bytes)
 }
 
@@ -78,17 +96,28 @@ pub struct Checkpoint {
 
 /// Reads a checkpoint, with errors naming the file and what is wrong.
 pub fn load(path: &Path) -> Result<Checkpoint, RunError> {
-    let err = |message: String| RunError::Checkpoint { file: path.to_path_buf(), message };
-    let bytes = std::fs::read(path).map_err(|e| RunError::Io { path: path.to_path_buf(), message: e.to_string() })?;
-    let (_, header) = safetensors::SafeTensors::read_metadata(&bytes).map_err(|e| err(format!("not a safetensors file: {e}")))?;
+    let err = |message: String| RunError::Checkpoint {
+        file: path.to_path_buf(),
+        message,
+    };
+    let bytes = std::fs::read(path).map_err(|e| RunError::Io {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    let (_, header) = safetensors::SafeTensors::read_metadata(&bytes)
+        .map_err(|e| err(format!("not a safetensors file: {e}")))?;
     let meta_json = header
         .metadata()
         .as_ref()
         .and_then(|m| m.get("herd"))
         .ok_or_else(|| err("metadata key `herd` is missing (not a herd checkpoint)".into()))?;
-    let meta: CheckpointMeta = serde_json::from_str(meta_json).map_err(|e| err(format!("metadata `herd`: {e}")))?;
+    let meta: CheckpointMeta =
+        serde_json::from_str(meta_json).map_err(|e| err(format!("metadata `herd`: {e}")))?;
     if meta.format != FORMAT {
-        return Err(err(format!("format `{}`, expected `{FORMAT}`", meta.format)));
+        return Err(err(format!(
+            "format `{}`, expected `{FORMAT}`",
+            meta.format
+        )));
     }
     let config = TrainConfig::from_toml(&meta.config, &path.join("<metadata config>"))?;
     let st = safetensors::SafeTensors::deserialize(&bytes).map_err(|e| err(e.to_string()))?;
@@ -96,14 +125,35 @@ pub fn load(path: &Path) -> Result<Checkpoint, RunError> {
     for (name, view) in st.tensors() {
         let data = match view.dtype() {
             Dtype::F32 => TensorData::F32(
-                view.data().chunks_exact(4).map(|c| f32::from_le_bytes(c.try_into().unwrap())).collect(),
+                view.data()
+                    .chunks_exact(4)
+                    .map(|c| f32::from_le_bytes(c.try_into().unwrap()))
+                    .collect(),
             ),
             Dtype::F64 => TensorData::F64(
-                view.data().chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect(),
+                view.data()
+                    .chunks_exact(8)
+                    .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+                    .collect(),
             ),
-            other => return Err(err(format!("tensor `{name}` has dtype {other:?}, expected F32 or F64"))),
+            other => {
+                return Err(err(format!(
+                    "tensor `{name}` has dtype {other:?}, expected F32 or F64"
+                )));
+            }
         };
-        tensors.insert(name, Tensor { shape: view.shape().to_vec(), data });
+        tensors.insert(
+            name,
+            Tensor {
+                shape: view.shape().to_vec(),
+                data,
+            },
+        );
     }
-    Ok(Checkpoint { path: path.to_path_buf(), meta, config, tensors })
+    Ok(Checkpoint {
+        path: path.to_path_buf(),
+        meta,
+        config,
+        tensors,
+    })
 }

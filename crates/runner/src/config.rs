@@ -19,6 +19,89 @@ pub struct TrainConfig {
     pub exploration: Exploration,
     #[serde(default)]
     pub training: Training,
+    /// Learning from demonstrations; absent = pure RL.
+    #[serde(default)]
+    pub demos: Option<DemoSettings>,
+}
+
+/// Learning from demonstrations: Nair et al. (demo buffer, behaviour cloning, Q-filter, resets
+/// to demo states) and Zuo et al. (supervised critic loss, integrated replay). Each piece is
+/// one key away from off, so ablations are config edits.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DemoSettings {
+    /// Demo file: MCAP (`herd-record` format) or the reference's `.npz`.
+    pub file: PathBuf,
+    /// Use the first `n_demos` episodes of the file [all].
+    #[serde(default)]
+    pub n_demos: Option<usize>,
+    /// Demo rows in each batch, N_D [batch_size / 8, as Nair et al.'s 128 of 1024]; 0 keeps
+    /// demos out of the batches (they still feed the normaliser and resets).
+    #[serde(default)]
+    pub demo_batch_size: Option<usize>,
+    /// Behaviour-cloning loss on demo rows; absent = none.
+    #[serde(default)]
+    pub behaviour_cloning: Option<BcSettings>,
+    /// Fraction of training episodes that start from a state of a demo with that demo's final
+    /// achieved goal as the goal [0]. Needs demo seeds (MCAP files from `gen-demos`).
+    #[serde(default)]
+    pub reset_fraction: f32,
+    /// Zuo et al.'s supervised margin loss on the critic; absent = none.
+    #[serde(default)]
+    pub supervised_critic: Option<SupervisedCriticSettings>,
+}
+
+/// Nair et al.'s actor loss weights.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BcSettings {
+    /// Weight of the RL actor loss [0.001].
+    #[serde(default = "default_lambda1")]
+    pub lambda1: f32,
+    /// Weight of the summed BC loss [0.0078 ≈ 1/128].
+    #[serde(default = "default_lambda2")]
+    pub lambda2: f32,
+    /// Apply the Q-filter [true].
+    #[serde(default = "yes")]
+    pub q_filter: bool,
+}
+
+fn default_lambda1() -> f32 {
+    0.001
+}
+fn default_lambda2() -> f32 {
+    0.0078
+}
+
+/// Zuo et al.'s supervised critic loss.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SupervisedCriticSettings {
+    /// Agreement radius in action units [0.1].
+    #[serde(default = "default_zuo_eps")]
+    pub epsilon: f32,
+    /// Margin added where the actor disagrees with the demonstrator [0.5].
+    #[serde(default = "default_zuo_margin")]
+    pub margin: f32,
+    /// Weight λ [1.0].
+    #[serde(default = "default_zuo_lambda")]
+    pub lambda: f32,
+    /// Active during the first `xi_episodes` training episodes [500].
+    #[serde(default = "default_xi")]
+    pub xi_episodes: u64,
+}
+
+fn default_zuo_eps() -> f32 {
+    0.1
+}
+fn default_zuo_margin() -> f32 {
+    0.5
+}
+fn default_zuo_lambda() -> f32 {
+    1.0
+}
+fn default_xi() -> u64 {
+    500
 }
 
 /// Which environment, with its parameters.
@@ -34,6 +117,9 @@ pub enum EnvConfig {
         #[serde(default = "default_driving_steps")]
         max_steps: usize,
     },
+    /// The simulated arm (herd-sim): `task = "pick_place"` etc., every other key of
+    /// `herd_sim::ArmEnvConfig` allowed.
+    Arm(herd_sim::ArmEnvConfig),
 }
 
 fn default_driving_steps() -> usize {
@@ -151,7 +237,11 @@ pub struct HerSettings {
 
 impl Default for HerSettings {
     fn default() -> Self {
-        HerSettings { strategy: default_strategy(), replay_k: default_replay_k(), relabel_only_if_moved: None }
+        HerSettings {
+            strategy: default_strategy(),
+            replay_k: default_replay_k(),
+            relabel_only_if_moved: None,
+        }
     }
 }
 
@@ -300,15 +390,20 @@ fn default_save_every() -> usize {
 impl TrainConfig {
     /// Parses TOML text; `source` names the file in errors.
     pub fn from_toml(text: &str, source: &Path) -> Result<Self, RunError> {
-        let config: TrainConfig =
-            toml::from_str(text).map_err(|e| RunError::Config { file: source.to_path_buf(), message: e.to_string() })?;
+        let config: TrainConfig = toml::from_str(text).map_err(|e| RunError::Config {
+            file: source.to_path_buf(),
+            message: e.to_string(),
+        })?;
         config.validate(source)?;
         Ok(config)
     }
 
     /// Reads and parses a config file.
     pub fn load(path: &Path) -> Result<Self, RunError> {
-        let text = std::fs::read_to_string(path).map_err(|e| RunError::Io { path: path.to_path_buf(), message: e.to_string() })?;
+        let text = std::fs::read_to_string(path).map_err(|e| RunError::Io {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
         Self::from_toml(&text, path)
     }
 
@@ -319,7 +414,10 @@ impl TrainConfig {
 
     fn validate(&self, source: &Path) -> Result<(), RunError> {
         let bad = |field: &str, reason: &str| {
-            Err(RunError::Config { file: source.to_path_buf(), message: format!("field `{field}`: {reason}") })
+            Err(RunError::Config {
+                file: source.to_path_buf(),
+                message: format!("field `{field}`: {reason}"),
+            })
         };
         let t = &self.training;
         for (field, v) in [
@@ -342,6 +440,26 @@ impl TrainConfig {
         if self.exploration.noise_eps < 0.0 || !self.exploration.noise_eps.is_finite() {
             return bad("exploration.noise_eps", "must be a non-negative number");
         }
+        if let Some(d) = &self.demos {
+            if !(0.0..=1.0).contains(&d.reset_fraction) {
+                return bad("demos.reset_fraction", "must be a fraction in [0, 1]");
+            }
+            if d.demo_batch_size.is_some_and(|n| n >= t.batch_size) {
+                return bad(
+                    "demos.demo_batch_size",
+                    "must be smaller than training.batch_size",
+                );
+            }
+            if matches!(self.algo, AlgoConfig::Dqn { .. }) {
+                return bad("demos", "learning from demonstrations needs `ddpg`");
+            }
+        }
+        if let EnvConfig::Arm(arm) = &self.env {
+            arm.validate().map_err(|e| RunError::Config {
+                file: source.to_path_buf(),
+                message: format!("[env]: {e}"),
+            })?;
+        }
         if self.her.replay_k < 0.0 || !self.her.replay_k.is_finite() {
             return bad("her.replay_k", "must be a non-negative number");
         }
@@ -349,9 +467,13 @@ impl TrainConfig {
             (EnvConfig::BitFlip { .. }, AlgoConfig::Ddpg { .. }) => {
                 bad("algo.kind", "bit flipping has discrete actions: use `dqn`")
             }
-            (EnvConfig::Pendulum | EnvConfig::Driving { .. }, AlgoConfig::Dqn { .. }) => {
-                bad("algo.kind", "this environment has continuous actions: use `ddpg`")
-            }
+            (
+                EnvConfig::Pendulum | EnvConfig::Driving { .. } | EnvConfig::Arm(_),
+                AlgoConfig::Dqn { .. },
+            ) => bad(
+                "algo.kind",
+                "this environment has continuous actions: use `ddpg`",
+            ),
             (EnvConfig::BitFlip { n }, _) if *n == 0 => bad("env.n", "needs at least one bit"),
             _ => Ok(()),
         }
@@ -360,7 +482,10 @@ impl TrainConfig {
 
 /// Where a run writes its outputs: `runs/<config stem>-s<seed>` unless given.
 pub fn default_run_dir(config_path: &Path, seed: u64) -> PathBuf {
-    let stem = config_path.file_stem().and_then(|s| s.to_str()).unwrap_or("run");
+    let stem = config_path
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("run");
     PathBuf::from("runs").join(format!("{stem}-s{seed}"))
 }
 
@@ -384,7 +509,9 @@ mod tests {
     #[test]
     fn unknown_key_names_file_and_field() {
         let text = format!("{MINIMAL}[training]\nn_epoch = 3\n");
-        let err = TrainConfig::from_toml(&text, Path::new("configs/bad.toml")).unwrap_err().to_string();
+        let err = TrainConfig::from_toml(&text, Path::new("configs/bad.toml"))
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("configs/bad.toml"), "{err}");
         assert!(err.contains("n_epoch"), "{err}");
     }
@@ -392,21 +519,54 @@ mod tests {
     #[test]
     fn unknown_key_inside_tagged_section_is_refused() {
         let text = "[env]\nkind = \"pendulum\"\n[algo]\nkind = \"ddpg\"\nactor_lrr = 0.1\n";
-        let err = TrainConfig::from_toml(text, Path::new("a.toml")).unwrap_err().to_string();
+        let err = TrainConfig::from_toml(text, Path::new("a.toml"))
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("actor_lrr"), "{err}");
     }
 
     #[test]
     fn ill_typed_value_names_field() {
         let text = format!("{MINIMAL}[training]\nbatch_size = \"big\"\n");
-        let err = TrainConfig::from_toml(&text, Path::new("b.toml")).unwrap_err().to_string();
-        assert!(err.contains("b.toml") && err.contains("batch_size"), "{err}");
+        let err = TrainConfig::from_toml(&text, Path::new("b.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("b.toml") && err.contains("batch_size"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn arm_section_takes_sim_keys_and_refuses_strangers() {
+        let ok = "[env]\nkind = \"arm\"\ntask = \"push\"\n[algo]\nkind = \"ddpg\"\n";
+        let c = TrainConfig::from_toml(ok, Path::new("arm.toml")).unwrap();
+        assert!(matches!(&c.env, EnvConfig::Arm(a) if a.task == herd_sim::Task::Push));
+        assert_eq!(
+            TrainConfig::from_toml(&c.to_toml(), Path::new("again.toml")).unwrap(),
+            c
+        );
+        let bad = ok.replace("task = \"push\"", "task = \"push\"\ngripper_colour = 3");
+        let err = TrainConfig::from_toml(&bad, Path::new("arm.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("arm.toml") && err.contains("gripper_colour"),
+            "{err}"
+        );
+        let demos = format!("{ok}[demos]\nfile = \"d.mcap\"\nreset_fraction = 2.0\n");
+        let err = TrainConfig::from_toml(&demos, Path::new("demo.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("demos.reset_fraction"), "{err}");
     }
 
     #[test]
     fn mismatched_algorithm_is_refused() {
         let text = "[env]\nkind = \"bit_flip\"\nn = 8\n[algo]\nkind = \"ddpg\"\n";
-        let err = TrainConfig::from_toml(text, Path::new("c.toml")).unwrap_err().to_string();
+        let err = TrainConfig::from_toml(text, Path::new("c.toml"))
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("algo.kind"), "{err}");
     }
 }

@@ -3,8 +3,8 @@
 use herd_core::Env;
 use herd_envs::{BitFlip, DrivingConfig, DrivingTrack, Pendulum};
 
-use crate::config::EnvConfig;
 use crate::RunError;
+use crate::config::EnvConfig;
 
 /// Offset between the seeds of parallel workers, as in the reference (`seed + 1e6 · rank`).
 pub const WORKER_SEED_STRIDE: u64 = 1_000_000;
@@ -15,10 +15,25 @@ pub const TEST_SEED_OFFSET: u64 = 1_000_000_000;
 pub fn make_env(config: &EnvConfig, seed: u64) -> Result<Box<dyn Env>, RunError> {
     let env: Box<dyn Env> = match config {
         EnvConfig::Pendulum => Box::new(Pendulum::new(seed)),
-        EnvConfig::BitFlip { n } => Box::new(BitFlip::new(*n, seed).map_err(|e| RunError::Env(e.to_string()))?),
+        EnvConfig::BitFlip { n } => {
+            Box::new(BitFlip::new(*n, seed).map_err(|e| RunError::Env(e.to_string()))?)
+        }
+        EnvConfig::Arm(arm) => {
+            let mut env =
+                herd_sim::ArmEnv::new(arm.clone()).map_err(|e| RunError::Env(e.to_string()))?;
+            // The arm draws its episodes from a generator seeded at reset.
+            env.reset(Some(seed));
+            Box::new(env)
+        }
         EnvConfig::Driving { max_steps } => Box::new(
-            DrivingTrack::new(DrivingConfig { max_steps: *max_steps, ..DrivingConfig::default() }, seed)
-                .map_err(|e| RunError::Env(e.to_string()))?,
+            DrivingTrack::new(
+                DrivingConfig {
+                    max_steps: *max_steps,
+                    ..DrivingConfig::default()
+                },
+                seed,
+            )
+            .map_err(|e| RunError::Env(e.to_string()))?,
         ),
     };
     Ok(env)

@@ -11,8 +11,15 @@ pub enum RunError {
     Io { path: PathBuf, message: String },
     #[error("checkpoint {file}: {message}")]
     Checkpoint { file: PathBuf, message: String },
-    #[error("training stopped at epoch {epoch}, cycle {cycle}: {source}; the last good checkpoint is {last_good}")]
-    NonFinite { epoch: usize, cycle: usize, source: herd_learner::LearnerError, last_good: String },
+    #[error(
+        "training stopped at epoch {epoch}, cycle {cycle}: {source}; the last good checkpoint is {last_good}"
+    )]
+    NonFinite {
+        epoch: usize,
+        cycle: usize,
+        source: herd_learner::LearnerError,
+        last_good: String,
+    },
     #[error("learner: {0}")]
     Learner(#[from] herd_learner::LearnerError),
     #[error("replay buffer: {0}")]

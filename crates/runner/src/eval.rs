@@ -7,11 +7,11 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
+use crate::RunError;
 use crate::agent::Agent;
 use crate::checkpoint;
 use crate::rollout::ActionMode;
 use crate::train::build_rollouts;
-use crate::RunError;
 
 /// The one-line summary of an evaluation (`--json`).
 #[derive(Debug, Clone, Serialize, PartialEq)]
@@ -28,7 +28,11 @@ pub struct EvalSummary {
 
 /// Runs `episodes` deterministic episodes of the checkpoint's policy; environment `i` of the
 /// evaluation is seeded with `seed + 1e6 · i`.
-pub fn evaluate(checkpoint_path: &Path, episodes: usize, seed: u64) -> Result<EvalSummary, RunError> {
+pub fn evaluate(
+    checkpoint_path: &Path,
+    episodes: usize,
+    seed: u64,
+) -> Result<EvalSummary, RunError> {
     let start = Instant::now();
     let ckpt = checkpoint::load(checkpoint_path)?;
     let config = &ckpt.config;
@@ -38,7 +42,10 @@ pub fn evaluate(checkpoint_path: &Path, episodes: usize, seed: u64) -> Result<Ev
     let mut agent = Agent::new(&config.algo, &spec, config.training.batch_size, 1, 0)?;
     agent
         .import_tensors(&ckpt.tensors)
-        .map_err(|e| RunError::Checkpoint { file: checkpoint_path.to_path_buf(), message: e.to_string() })?;
+        .map_err(|e| RunError::Checkpoint {
+            file: checkpoint_path.to_path_buf(),
+            message: e.to_string(),
+        })?;
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let (mut success, mut ret, mut steps, mut done) = (0.0f64, 0.0f64, 0u64, 0usize);
     while done < episodes {
@@ -57,6 +64,9 @@ pub fn evaluate(checkpoint_path: &Path, episodes: usize, seed: u64) -> Result<Ev
         env_steps: steps,
         wall_s: start.elapsed().as_secs_f64(),
         checkpoint: checkpoint_path.to_path_buf(),
-        run_dir: checkpoint_path.parent().map(Path::to_path_buf).unwrap_or_default(),
+        run_dir: checkpoint_path
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_default(),
     })
 }

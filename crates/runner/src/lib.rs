@@ -20,6 +20,7 @@
 pub mod agent;
 pub mod checkpoint;
 pub mod config;
+pub mod demos;
 mod envs;
 mod error;
 pub mod eval;
@@ -28,5 +29,5 @@ pub mod plot;
 pub mod rollout;
 pub mod train;
 
-pub use envs::{make_env, TEST_SEED_OFFSET, WORKER_SEED_STRIDE};
+pub use envs::{TEST_SEED_OFFSET, WORKER_SEED_STRIDE, make_env};
 pub use error::RunError;

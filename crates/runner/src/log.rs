@@ -60,7 +60,12 @@ impl EpochRow {
     /// give equal text.
     pub fn to_csv(&self) -> String {
         let mut s = String::new();
-        write!(s, "{},{},{},{},{:.3},", self.epoch, self.env_steps, self.episodes, self.updates, self.wall_s).unwrap();
+        write!(
+            s,
+            "{},{},{},{},{:.3},",
+            self.epoch, self.env_steps, self.episodes, self.updates, self.wall_s
+        )
+        .unwrap();
         for v in [
             Some(self.test_success),
             Some(self.test_return),
@@ -101,7 +106,12 @@ impl ProgressTable {
             }
             let cells: Vec<&str> = line.split(',').collect();
             if cells.len() != columns.len() {
-                return Err(format!("line {}: {} cells, header has {}", i + 2, cells.len(), columns.len()));
+                return Err(format!(
+                    "line {}: {} cells, header has {}",
+                    i + 2,
+                    cells.len(),
+                    columns.len()
+                ));
             }
             let row = cells
                 .iter()
@@ -110,7 +120,13 @@ impl ProgressTable {
                     if c.is_empty() {
                         Ok(f64::NAN)
                     } else {
-                        c.parse::<f64>().map_err(|_| format!("line {}, column `{}`: `{c}` is not a number", i + 2, columns[j]))
+                        c.parse::<f64>().map_err(|_| {
+                            format!(
+                                "line {}, column `{}`: `{c}` is not a number",
+                                i + 2,
+                                columns[j]
+                            )
+                        })
                     }
                 })
                 .collect::<Result<Vec<f64>, String>>()?;

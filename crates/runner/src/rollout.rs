@@ -2,12 +2,12 @@
 //! per step for all environments still running, per-environment exploration, and the
 //! environments stepped in parallel on the caller's rayon pool when there are threads.
 
-use herd_core::{Env, EnvSpec, Episode, GoalObs};
+use herd_core::{Env, EnvSpec, Episode};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
-use crate::agent::{Agent, Explorer};
 use crate::RunError;
+use crate::agent::{Agent, Explorer};
 
 /// How actions are chosen.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -18,6 +18,20 @@ pub enum ActionMode {
     Explore,
     /// Uniform random actions (warm-up).
     Random,
+}
+
+/// Where an episode starts.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Start {
+    /// A fresh reset.
+    Fresh,
+    /// The state of a demonstration: reset with the demo's `seed`, replay `actions` (row-major),
+    /// then make `goal` the desired goal.
+    Demo {
+        seed: u64,
+        actions: Vec<f32>,
+        goal: Vec<f32>,
+    },
 }
 
 /// Episodes of one round plus the mean Q of the chosen deterministic actions.
@@ -32,6 +46,8 @@ pub struct Rollouts {
     explorers: Vec<Explorer>,
     spec: EnvSpec,
     parallel: bool,
+    /// Per env: draw a new generator seed at the next fresh reset (after a demo reset).
+    reseed: Vec<bool>,
     // Reused per-step buffers.
     observations: Vec<f32>,
     goals: Vec<f32>,
@@ -42,7 +58,18 @@ pub struct Rollouts {
 impl Rollouts {
     pub fn new(envs: Vec<Box<dyn Env>>, explorers: Vec<Explorer>, parallel: bool) -> Self {
         let spec = envs[0].spec().clone();
-        Rollouts { envs, explorers, spec, parallel, observations: Vec::new(), goals: Vec::new(), actions: Vec::new(), q: Vec::new() }
+        let reseed = vec![false; envs.len()];
+        Rollouts {
+            envs,
+            explorers,
+            spec,
+            parallel,
+            reseed,
+            observations: Vec::new(),
+            goals: Vec::new(),
+            actions: Vec::new(),
+            q: Vec::new(),
+        }
     }
 
     pub fn spec(&self) -> &EnvSpec {
@@ -62,16 +89,67 @@ impl Rollouts {
         &mut self.envs
     }
 
-    /// Runs one episode in every environment.
-    pub fn round(&mut self, agent: &mut Agent, mode: ActionMode, rng: &mut ChaCha8Rng) -> Result<Round, RunError> {
+    /// Runs one episode in every environment, each from a fresh reset.
+    pub fn round(
+        &mut self,
+        agent: &mut Agent,
+        mode: ActionMode,
+        rng: &mut ChaCha8Rng,
+    ) -> Result<Round, RunError> {
+        let starts = vec![Start::Fresh; self.envs.len()];
+        self.round_from(agent, mode, rng, &starts)
+    }
+
+    /// Runs one episode in every environment, environment `i` starting as `starts[i]` says.
+    pub fn round_from(
+        &mut self,
+        agent: &mut Agent,
+        mode: ActionMode,
+        rng: &mut ChaCha8Rng,
+        starts: &[Start],
+    ) -> Result<Round, RunError> {
         let n = self.envs.len();
         let spec = self.spec.clone();
         let act_len = spec.action.slice_len();
-        let mut current: Vec<GoalObs> = self.envs.iter_mut().map(|e| e.reset(None)).collect();
+        let mut current = Vec::with_capacity(n);
+        for (i, start) in starts.iter().enumerate() {
+            let env = &mut self.envs[i];
+            let obs = match start {
+                Start::Fresh if self.reseed[i] => {
+                    // After a demo reset the env's generator follows the demo's seed: draw a
+                    // new one so that fresh episodes do not repeat what follows a demo.
+                    self.reseed[i] = false;
+                    env.reset(Some(rand::Rng::random(rng)))
+                }
+                Start::Fresh => env.reset(None),
+                Start::Demo {
+                    seed,
+                    actions,
+                    goal,
+                } => {
+                    self.reseed[i] = true;
+                    env.reset(Some(*seed));
+                    for a in actions.chunks_exact(act_len) {
+                        if env.step(a).done() {
+                            return Err(RunError::Env(format!(
+                                "demo replay from seed {seed} ended before its reset state"
+                            )));
+                        }
+                    }
+                    env.override_desired_goal(goal).ok_or_else(|| {
+                        RunError::Env(format!("`{}` cannot take a desired goal: resets to demo states are not available", spec.name))
+                    })?
+                }
+            };
+            current.push(obs);
+        }
         let mut episodes = Vec::with_capacity(n);
         for obs in &current {
             if let Some(i) = obs.first_non_finite() {
-                return Err(RunError::Env(format!("`{}` reset returned a non-finite value at index {i}", spec.name)));
+                return Err(RunError::Env(format!(
+                    "`{}` reset returned a non-finite value at index {i}",
+                    spec.name
+                )));
             }
             episodes.push(Episode::start(&spec, obs).map_err(|e| RunError::Env(e.to_string()))?);
         }
@@ -90,24 +168,38 @@ impl Rollouts {
             self.q.resize(rows, 0.0);
             if mode == ActionMode::Random {
                 for (j, &i) in active.iter().enumerate() {
-                    self.explorers[i].random_action(rng, &mut self.actions[j * act_len..(j + 1) * act_len]);
+                    self.explorers[i]
+                        .random_action(rng, &mut self.actions[j * act_len..(j + 1) * act_len]);
                 }
             } else {
-                agent.act(&self.observations, &self.goals, rows, &mut self.actions, Some(&mut self.q));
+                agent.act(
+                    &self.observations,
+                    &self.goals,
+                    rows,
+                    &mut self.actions,
+                    Some(&mut self.q),
+                );
                 q_sum += self.q.iter().map(|v| *v as f64).sum::<f64>();
                 q_count += rows;
                 if mode == ActionMode::Explore {
                     for (j, &i) in active.iter().enumerate() {
-                        self.explorers[i].explore(rng, &mut self.actions[j * act_len..(j + 1) * act_len]);
+                        self.explorers[i]
+                            .explore(rng, &mut self.actions[j * act_len..(j + 1) * act_len]);
                     }
                 }
             }
             // Step the active environments (in parallel when allowed; each env is independent,
             // so the result does not depend on the schedule).
             let actions = &self.actions;
-            let mut jobs: Vec<(usize, &mut Box<dyn Env>)> =
-                self.envs.iter_mut().enumerate().filter(|(i, _)| active.contains(i)).collect();
-            let step_one = |(j, (_, env)): (usize, &mut (usize, &mut Box<dyn Env>))| env.step(&actions[j * act_len..(j + 1) * act_len]);
+            let mut jobs: Vec<(usize, &mut Box<dyn Env>)> = self
+                .envs
+                .iter_mut()
+                .enumerate()
+                .filter(|(i, _)| active.contains(i))
+                .collect();
+            let step_one = |(j, (_, env)): (usize, &mut (usize, &mut Box<dyn Env>))| {
+                env.step(&actions[j * act_len..(j + 1) * act_len])
+            };
             let steps: Vec<herd_core::Step> = if self.parallel && rows > 1 {
                 jobs.par_iter_mut().enumerate().map(step_one).collect()
             } else {
@@ -116,10 +208,15 @@ impl Rollouts {
             let mut still = Vec::with_capacity(rows);
             for (j, (&i, step)) in active.iter().zip(steps).enumerate() {
                 if let Some(k) = step.obs.first_non_finite() {
-                    return Err(RunError::Env(format!("`{}` step returned a non-finite observation value at index {k}", spec.name)));
+                    return Err(RunError::Env(format!(
+                        "`{}` step returned a non-finite observation value at index {k}",
+                        spec.name
+                    )));
                 }
                 let action = &self.actions[j * act_len..(j + 1) * act_len];
-                episodes[i].push(&current[i].desired_goal, action, &step).map_err(|e| RunError::Env(e.to_string()))?;
+                episodes[i]
+                    .push(&current[i].desired_goal, action, &step)
+                    .map_err(|e| RunError::Env(e.to_string()))?;
                 let done = step.done();
                 current[i] = step.obs;
                 if !done {
@@ -128,6 +225,13 @@ impl Rollouts {
             }
             active = still;
         }
-        Ok(Round { episodes, mean_q: if q_count > 0 { q_sum / q_count as f64 } else { 0.0 } })
+        Ok(Round {
+            episodes,
+            mean_q: if q_count > 0 {
+                q_sum / q_count as f64
+            } else {
+                0.0
+            },
+        })
     }
 }

@@ -13,13 +13,15 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
+use crate::RunError;
 use crate::agent::{Agent, Explorer, StepStats};
 use crate::checkpoint::{self, CheckpointMeta};
 use crate::config::{Strategy, TrainConfig};
-use crate::envs::{make_env, TEST_SEED_OFFSET, WORKER_SEED_STRIDE};
+use crate::demos::Demos;
+use crate::envs::{TEST_SEED_OFFSET, WORKER_SEED_STRIDE, make_env};
 use crate::log::{EpochRow, ProgressTable};
-use crate::rollout::{ActionMode, Rollouts};
-use crate::RunError;
+use crate::rollout::{ActionMode, Rollouts, Start};
+use herd_learner::{BehaviourCloning, SupervisedCritic};
 
 /// Options of a run that are not part of the experiment.
 #[derive(Debug, Clone, Default)]
@@ -61,12 +63,23 @@ pub(crate) fn her_config(config: &TrainConfig) -> HerConfig {
 }
 
 /// Builds `n` environments with the reference worker seeds `base + stride · rank`.
-pub(crate) fn build_rollouts(config: &TrainConfig, n: usize, base_seed: u64) -> Result<Rollouts, RunError> {
+pub(crate) fn build_rollouts(
+    config: &TrainConfig,
+    n: usize,
+    base_seed: u64,
+) -> Result<Rollouts, RunError> {
     let envs = (0..n)
-        .map(|rank| make_env(&config.env, base_seed.wrapping_add(WORKER_SEED_STRIDE * rank as u64)))
+        .map(|rank| {
+            make_env(
+                &config.env,
+                base_seed.wrapping_add(WORKER_SEED_STRIDE * rank as u64),
+            )
+        })
         .collect::<Result<Vec<_>, _>>()?;
     let action = envs[0].spec().action;
-    let explorers = (0..n).map(|_| Explorer::new(&config.exploration, action)).collect();
+    let explorers = (0..n)
+        .map(|_| Explorer::new(&config.exploration, action))
+        .collect();
     Ok(Rollouts::new(envs, explorers, config.training.threads > 1))
 }
 
@@ -81,7 +94,12 @@ fn update_normalizer(
 ) -> Result<(), RunError> {
     let first = &episodes[0];
     let total: usize = episodes.iter().map(Episode::len).sum();
-    let mut buffer = ReplayBuffer::new(total, first.observation_dim, first.goal_dim, first.action_dim)?;
+    let mut buffer = ReplayBuffer::new(
+        total,
+        first.observation_dim,
+        first.goal_dim,
+        first.action_dim,
+    )?;
     for e in episodes {
         buffer.store_episode(e.clone())?;
     }
@@ -112,7 +130,12 @@ impl Means {
         self.n += 1;
         self.critic += s.critic_loss as f64;
         self.q += s.mean_q as f64;
-        for (acc, v) in [(&mut self.actor, s.actor_loss), (&mut self.bc, s.bc_loss), (&mut self.qf, s.q_filter_accept), (&mut self.sup, s.supervised_loss)] {
+        for (acc, v) in [
+            (&mut self.actor, s.actor_loss),
+            (&mut self.bc, s.bc_loss),
+            (&mut self.qf, s.q_filter_accept),
+            (&mut self.sup, s.supervised_loss),
+        ] {
             if let Some(v) = v {
                 acc.0 += v as f64;
                 acc.1 += 1;
@@ -125,10 +148,17 @@ impl Means {
 }
 
 /// Trains as `config` says, writing everything into `run_dir`.
-pub fn train(config: &TrainConfig, run_dir: &Path, options: &RunOptions) -> Result<TrainSummary, RunError> {
+pub fn train(
+    config: &TrainConfig,
+    run_dir: &Path,
+    options: &RunOptions,
+) -> Result<TrainSummary, RunError> {
     let io = |path: &Path| {
         let path = path.to_path_buf();
-        move |e: std::io::Error| RunError::Io { path: path.clone(), message: e.to_string() }
+        move |e: std::io::Error| RunError::Io {
+            path: path.clone(),
+            message: e.to_string(),
+        }
     };
     std::fs::create_dir_all(run_dir).map_err(io(run_dir))?;
     checkpoint::write_atomic(&run_dir.join("config.toml"), config.to_toml().as_bytes())?;
@@ -141,11 +171,20 @@ pub fn train(config: &TrainConfig, run_dir: &Path, options: &RunOptions) -> Resu
     pool.install(|| train_in_pool(config, run_dir, options, seed))
 }
 
-fn train_in_pool(config: &TrainConfig, run_dir: &Path, options: &RunOptions, seed: u64) -> Result<TrainSummary, RunError> {
+fn train_in_pool(
+    config: &TrainConfig,
+    run_dir: &Path,
+    options: &RunOptions,
+    seed: u64,
+) -> Result<TrainSummary, RunError> {
     let t = &config.training;
     let start = Instant::now();
     let mut rollouts = build_rollouts(config, t.n_envs, seed)?;
-    let mut tests = build_rollouts(config, t.n_test_rollouts.max(1), seed.wrapping_add(TEST_SEED_OFFSET))?;
+    let mut tests = build_rollouts(
+        config,
+        t.n_test_rollouts.max(1),
+        seed.wrapping_add(TEST_SEED_OFFSET),
+    )?;
     let spec = rollouts.spec().clone();
     let reward = rollouts.envs_mut()[0].goal_reward();
     let reward_ref: Option<&dyn GoalReward> = reward.as_deref();
@@ -155,15 +194,48 @@ fn train_in_pool(config: &TrainConfig, run_dir: &Path, options: &RunOptions, see
         let ckpt = checkpoint::load(init)?;
         agent
             .import_tensors(&ckpt.tensors)
-            .map_err(|e| RunError::Checkpoint { file: init.clone(), message: e.to_string() })?;
+            .map_err(|e| RunError::Checkpoint {
+                file: init.clone(),
+                message: e.to_string(),
+            })?;
     }
     let mut buffer = ReplayBuffer::for_spec(&spec, t.buffer_size)?;
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x6865_7264);
+    // Demonstrations: validated against the environment before anything trains.
+    let demos = match &config.demos {
+        Some(settings) => {
+            let demos = Demos::load(settings, &config.env, &spec)?;
+            agent.configure_demos(
+                settings.behaviour_cloning.map(|b| BehaviourCloning {
+                    lambda1: b.lambda1,
+                    lambda2: b.lambda2,
+                    q_filter: b.q_filter,
+                }),
+                settings.supervised_critic.map(|z| SupervisedCritic {
+                    epsilon: z.epsilon,
+                    margin: z.margin,
+                    lambda: z.lambda,
+                }),
+            )?;
+            // The reference feeds demo data to the normaliser too.
+            update_normalizer(&mut agent, &demos.episodes, &her, reward_ref, &mut rng)?;
+            Some((settings.clone(), demos))
+        }
+        None => None,
+    };
+    let demo_rows = demos
+        .as_ref()
+        .map(|(s, _)| s.demo_batch_size.unwrap_or(t.batch_size / 8))
+        .unwrap_or(0);
     let mut batch: Batch = buffer.new_batch(t.batch_size);
 
     let bar = ProgressBar::with_draw_target(
         Some((t.n_epochs * t.n_cycles) as u64),
-        if options.progress { ProgressDrawTarget::stderr() } else { ProgressDrawTarget::hidden() },
+        if options.progress {
+            ProgressDrawTarget::stderr()
+        } else {
+            ProgressDrawTarget::hidden()
+        },
     );
     bar.set_style(
         ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} cycles ({per_sec}, ETA {eta}) {msg}")
@@ -182,8 +254,18 @@ fn train_in_pool(config: &TrainConfig, run_dir: &Path, options: &RunOptions, see
         let (mut train_success, mut train_return, mut train_n) = (0.0f64, 0.0f64, 0usize);
         for cycle in 0..t.n_cycles {
             for _ in 0..t.rollouts_per_env {
-                let mode = if env_steps < config.exploration.warmup_steps { ActionMode::Random } else { ActionMode::Explore };
-                let round = rollouts.round(&mut agent, mode, &mut rng)?;
+                let mode = if env_steps < config.exploration.warmup_steps {
+                    ActionMode::Random
+                } else {
+                    ActionMode::Explore
+                };
+                let starts: Vec<Start> = match &demos {
+                    Some((s, d)) if s.reset_fraction > 0.0 => (0..rollouts.len())
+                        .map(|_| d.draw_start(s.reset_fraction, &mut rng))
+                        .collect(),
+                    _ => vec![Start::Fresh; rollouts.len()],
+                };
+                let round = rollouts.round_from(&mut agent, mode, &mut rng, &starts)?;
                 for e in &round.episodes {
                     env_steps += e.len() as u64;
                     episodes_done += 1;
@@ -196,14 +278,41 @@ fn train_in_pool(config: &TrainConfig, run_dir: &Path, options: &RunOptions, see
                     buffer.store_episode(e)?;
                 }
             }
-            let ready = buffer.len_transitions() >= t.batch_size && env_steps >= config.exploration.warmup_steps;
+            let ready = buffer.len_transitions() >= t.batch_size
+                && env_steps >= config.exploration.warmup_steps;
             if ready {
+                // Zuo et al.: the supervised critic loss is active for the first xi episodes.
+                let supervised = demos
+                    .as_ref()
+                    .and_then(|(s, _)| s.supervised_critic)
+                    .is_some_and(|z| episodes_done < z.xi_episodes);
                 for _ in 0..t.n_batches {
                     batch.clear();
-                    buffer.sample(&mut rng, t.batch_size, &her, reward_ref, false, &mut batch)?;
-                    let stats = agent
-                        .update(&batch, false)
-                        .map_err(|source| RunError::NonFinite { epoch, cycle, source, last_good: last_good.clone() })?;
+                    // N − N_D rows from the agent's own replay, N_D from the demos (Nair et al.);
+                    // HER relabelling applies to both.
+                    buffer.sample(
+                        &mut rng,
+                        t.batch_size - demo_rows,
+                        &her,
+                        reward_ref,
+                        false,
+                        &mut batch,
+                    )?;
+                    if let Some((_, d)) = &demos {
+                        if demo_rows > 0 {
+                            d.buffer
+                                .sample(&mut rng, demo_rows, &her, reward_ref, true, &mut batch)?;
+                        }
+                    }
+                    let stats =
+                        agent
+                            .update(&batch, supervised)
+                            .map_err(|source| RunError::NonFinite {
+                                epoch,
+                                cycle,
+                                source,
+                                last_good: last_good.clone(),
+                            })?;
                     means.add(&stats);
                     updates += 1;
                 }
@@ -262,14 +371,21 @@ fn train_in_pool(config: &TrainConfig, run_dir: &Path, options: &RunOptions, see
             checkpoint::save(&run_dir.join("best.safetensors"), &tensors, &meta)?;
         }
         if epoch % t.save_every == 0 {
-            checkpoint::save(&run_dir.join(format!("epoch_{epoch:04}.safetensors")), &tensors, &meta)?;
+            checkpoint::save(
+                &run_dir.join(format!("epoch_{epoch:04}.safetensors")),
+                &tensors,
+                &meta,
+            )?;
         }
         last_good = latest.display().to_string();
         if let Ok(table) = ProgressTable::parse(&csv) {
             crate::plot::learning_curves(&table, &run_dir.join("learning_curve.png"), &spec.name)
                 .map_err(|e| RunError::Plot(e.to_string()))?;
         }
-        bar.set_message(format!("epoch {epoch}: test success {:.2}, return {:.1}", row.test_success, row.test_return));
+        bar.set_message(format!(
+            "epoch {epoch}: test success {:.2}, return {:.1}",
+            row.test_success, row.test_return
+        ));
         last_row = row;
     }
     bar.finish();

@@ -5,7 +5,7 @@ use std::path::Path;
 
 use herd_runner::checkpoint;
 use herd_runner::config::{EnvConfig, Strategy, TrainConfig};
-use herd_runner::train::{train, RunOptions};
+use herd_runner::train::{RunOptions, train};
 
 fn config(text: &str) -> TrainConfig {
     TrainConfig::from_toml(text, Path::new("test.toml")).unwrap()
@@ -41,9 +41,22 @@ save_every = 1
 /// `progress.csv` without the wall-time column (the only field that may differ).
 fn csv_without_wall_time(dir: &Path) -> String {
     let text = std::fs::read_to_string(dir.join("progress.csv")).unwrap();
-    let wall = text.lines().next().unwrap().split(',').position(|c| c == "wall_s").unwrap();
+    let wall = text
+        .lines()
+        .next()
+        .unwrap()
+        .split(',')
+        .position(|c| c == "wall_s")
+        .unwrap();
     text.lines()
-        .map(|l| l.split(',').enumerate().filter(|(i, _)| *i != wall).map(|(_, c)| c).collect::<Vec<_>>().join(","))
+        .map(|l| {
+            l.split(',')
+                .enumerate()
+                .filter(|(i, _)| *i != wall)
+                .map(|(_, c)| c)
+                .collect::<Vec<_>>()
+                .join(",")
+        })
         .collect::<Vec<_>>()
         .join("\n")
 }
@@ -57,10 +70,26 @@ fn same_config_and_seed_give_identical_logs_and_checkpoints() {
         c.training.threads = threads;
         train(&c, &a, &RunOptions::default()).unwrap();
         train(&c, &b, &RunOptions::default()).unwrap();
-        assert_eq!(csv_without_wall_time(&a), csv_without_wall_time(&b), "threads {threads}");
-        for file in ["latest.safetensors", "best.safetensors", "epoch_0000.safetensors", "epoch_0001.safetensors", "config.toml"] {
-            let (x, y) = (std::fs::read(a.join(file)).unwrap(), std::fs::read(b.join(file)).unwrap());
-            assert!(x == y, "{file} differs between identical runs (threads {threads})");
+        assert_eq!(
+            csv_without_wall_time(&a),
+            csv_without_wall_time(&b),
+            "threads {threads}"
+        );
+        for file in [
+            "latest.safetensors",
+            "best.safetensors",
+            "epoch_0000.safetensors",
+            "epoch_0001.safetensors",
+            "config.toml",
+        ] {
+            let (x, y) = (
+                std::fs::read(a.join(file)).unwrap(),
+                std::fs::read(b.join(file)).unwrap(),
+            );
+            assert!(
+                x == y,
+                "{file} differs between identical runs (threads {threads})"
+            );
         }
         assert!(a.join("learning_curve.png").exists());
     }
@@ -69,7 +98,10 @@ fn same_config_and_seed_give_identical_logs_and_checkpoints() {
     c.training.seed = 4;
     let other = dir.path().join("c");
     train(&c, &other, &RunOptions::default()).unwrap();
-    assert_ne!(std::fs::read(a.join("latest.safetensors")).unwrap(), std::fs::read(other.join("latest.safetensors")).unwrap());
+    assert_ne!(
+        std::fs::read(a.join("latest.safetensors")).unwrap(),
+        std::fs::read(other.join("latest.safetensors")).unwrap()
+    );
 }
 
 #[test]
@@ -82,11 +114,21 @@ fn checkpoint_for_another_network_is_refused_naming_file_and_tensor() {
     let ckpt = run.join("latest.safetensors");
     // Resume a wider network from it.
     let wide = config(&PENDULUM_TINY.replace("hidden = [32, 32]", "hidden = [48, 32]"));
-    let err = train(&wide, &dir.path().join("wide"), &RunOptions { progress: false, init_from: Some(ckpt.clone()) })
-        .err()
-        .expect("a mismatched checkpoint must be refused")
-        .to_string();
-    assert!(err.contains("latest.safetensors") && err.contains("actor.l0.weight"), "{err}");
+    let err = train(
+        &wide,
+        &dir.path().join("wide"),
+        &RunOptions {
+            progress: false,
+            init_from: Some(ckpt.clone()),
+        },
+    )
+    .err()
+    .expect("a mismatched checkpoint must be refused")
+    .to_string();
+    assert!(
+        err.contains("latest.safetensors") && err.contains("actor.l0.weight"),
+        "{err}"
+    );
     // A file that is not a checkpoint.
     let junk = dir.path().join("junk.safetensors");
     std::fs::write(&junk, b"not a checkpoint").unwrap();
@@ -100,7 +142,10 @@ fn checkpoint_for_another_network_is_refused_naming_file_and_tensor() {
 }
 
 fn bitflip(n: usize, strategy: Strategy, epochs: usize) -> TrainConfig {
-    let mut c = TrainConfig::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/bitflip_dqn_her.toml")).unwrap();
+    let mut c = TrainConfig::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/bitflip_dqn_her.toml"),
+    )
+    .unwrap();
     c.env = EnvConfig::BitFlip { n };
     c.her.strategy = strategy;
     c.training.n_epochs = epochs;
@@ -115,9 +160,22 @@ fn bitflip(n: usize, strategy: Strategy, epochs: usize) -> TrainConfig {
 #[test]
 fn dqn_with_her_solves_bit_flipping_and_fails_without() {
     let dir = tempfile::tempdir().unwrap();
-    let with = train(&bitflip(12, Strategy::Future, 6), &dir.path().join("her"), &RunOptions::default()).unwrap();
-    let without = train(&bitflip(12, Strategy::None, 6), &dir.path().join("none"), &RunOptions::default()).unwrap();
-    assert!(with.best_success_rate >= 0.9 && with.success_rate >= 0.8, "DQN + HER: {with:?}");
+    let with = train(
+        &bitflip(12, Strategy::Future, 6),
+        &dir.path().join("her"),
+        &RunOptions::default(),
+    )
+    .unwrap();
+    let without = train(
+        &bitflip(12, Strategy::None, 6),
+        &dir.path().join("none"),
+        &RunOptions::default(),
+    )
+    .unwrap();
+    assert!(
+        with.best_success_rate >= 0.9 && with.success_rate >= 0.8,
+        "DQN + HER: {with:?}"
+    );
     assert!(without.best_success_rate <= 0.1, "DQN alone: {without:?}");
 }
 
@@ -132,7 +190,12 @@ fn dqn_with_her_solves_40_and_50_bits() {
     for n in [40, 50] {
         let mut c = bitflip(n, Strategy::Future, 30);
         c.training.n_cycles = 50;
-        let s = train(&c, &dir.path().join(format!("her{n}")), &RunOptions::default()).unwrap();
+        let s = train(
+            &c,
+            &dir.path().join(format!("her{n}")),
+            &RunOptions::default(),
+        )
+        .unwrap();
         assert!(s.best_success_rate >= 0.9, "{n} bits: {s:?}");
     }
     let mut c = bitflip(40, Strategy::None, 30);

@@ -1,0 +1,133 @@
+//! Demonstrations in a run: loading and validating the demo file against the environment,
+//! the demo buffer (Nair et al.'s `R_D`), and the starts of resets to demo states.
+
+use std::path::Path;
+
+use herd_buffers::{ReplayBuffer, demo_buffer_from};
+use herd_core::{EnvSpec, Episode};
+use herd_record::{Expect, ReadMode};
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+
+use crate::RunError;
+use crate::config::{DemoSettings, EnvConfig};
+use crate::rollout::Start;
+
+/// Demo episodes of a run and their buffer.
+pub struct Demos {
+    pub episodes: Vec<Episode>,
+    /// Generator seed of each episode, where the file has one (needed for resets).
+    pub seeds: Vec<Option<u64>>,
+    pub buffer: ReplayBuffer,
+}
+
+/// The action-mode name a demo file must carry for this environment.
+pub fn action_mode_name(env: &EnvConfig) -> Option<String> {
+    match env {
+        EnvConfig::Arm(arm) => Some(
+            match arm.action_mode {
+                herd_sim::ActionMode::Cartesian => "cartesian",
+                herd_sim::ActionMode::Joint => "joint",
+            }
+            .to_string(),
+        ),
+        _ => None,
+    }
+}
+
+impl Demos {
+    /// Loads `settings.file`, refusing a file made for another task, action mode or dimensions
+    /// before any training starts.
+    pub fn load(
+        settings: &DemoSettings,
+        env: &EnvConfig,
+        spec: &EnvSpec,
+    ) -> Result<Self, RunError> {
+        let path: &Path = &settings.file;
+        let record_err = |e: herd_record::RecordError| RunError::Config {
+            file: path.to_path_buf(),
+            message: e.to_string(),
+        };
+        let (mut episodes, mut seeds) = if path.extension().is_some_and(|e| e == "npz") {
+            let episodes = herd_record::import_npz(path).map_err(record_err)?;
+            let n = episodes.len();
+            (episodes, vec![None; n])
+        } else {
+            let mut expect = Expect::from_spec(spec, "");
+            expect.action_mode = action_mode_name(env);
+            let file =
+                herd_record::read_demo_file(path, &expect, ReadMode::Strict).map_err(record_err)?;
+            (file.episodes, file.seeds)
+        };
+        for (i, e) in episodes.iter().enumerate() {
+            let dims = [
+                ("observation_dim", spec.observation_dim, e.observation_dim),
+                ("goal_dim", spec.goal_dim, e.goal_dim),
+                ("action_dim", spec.action.slice_len(), e.action_dim),
+            ];
+            for (what, expected, found) in dims {
+                if expected != found {
+                    return Err(RunError::Config {
+                        file: path.to_path_buf(),
+                        message: format!(
+                            "episode {i}: {what} is {found}, the environment `{}` has {expected}",
+                            spec.name
+                        ),
+                    });
+                }
+            }
+        }
+        if let Some(n) = settings.n_demos {
+            if n > episodes.len() {
+                return Err(RunError::Config {
+                    file: path.to_path_buf(),
+                    message: format!(
+                        "demos.n_demos = {n}, but the file holds {} episodes",
+                        episodes.len()
+                    ),
+                });
+            }
+            episodes.truncate(n);
+            seeds.truncate(n);
+        }
+        if episodes.is_empty() {
+            return Err(RunError::Config {
+                file: path.to_path_buf(),
+                message: "the demo file holds no episode".into(),
+            });
+        }
+        if settings.reset_fraction > 0.0 && seeds.iter().any(Option::is_none) {
+            return Err(RunError::Config {
+                file: path.to_path_buf(),
+                message: "demos.reset_fraction > 0 needs the generator seed of every episode (MCAP files from `cargo xtask gen-demos`)".into(),
+            });
+        }
+        for e in &mut episodes {
+            e.is_demo = true;
+        }
+        let buffer = demo_buffer_from(episodes.clone())?;
+        Ok(Demos {
+            episodes,
+            seeds,
+            buffer,
+        })
+    }
+
+    /// A start for one training episode: a demo state with probability `fraction`, else fresh.
+    ///
+    /// A demo start replays demo `i` from its seed for `t` steps (`t` uniform in `0..T`) and
+    /// sets that demo's final achieved goal as the goal.
+    pub fn draw_start(&self, fraction: f32, rng: &mut ChaCha8Rng) -> Start {
+        if fraction <= 0.0 || rng.random::<f32>() >= fraction {
+            return Start::Fresh;
+        }
+        let i = rng.random_range(0..self.episodes.len());
+        let e = &self.episodes[i];
+        let t = rng.random_range(0..e.len());
+        Start::Demo {
+            seed: self.seeds[i].expect("checked at load"),
+            actions: e.actions[..t * e.action_dim].to_vec(),
+            goal: e.achieved_goal(e.len()).to_vec(),
+        }
+    }
+}
