@@ -187,9 +187,11 @@ fn dqn_with_her_solves_40_and_50_bits() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
-    for n in [40, 50] {
-        let mut c = bitflip(n, Strategy::Future, 30);
+    // The budgets of configs/bitflip_dqn_her.toml (40 epochs) and bitflip50_dqn_her.toml (100).
+    for (n, epochs) in [(40, 40), (50, 100)] {
+        let mut c = bitflip(n, Strategy::Future, epochs);
         c.training.n_cycles = 50;
+        c.training.n_test_rollouts = 20;
         let s = train(
             &c,
             &dir.path().join(format!("her{n}")),
@@ -198,7 +200,7 @@ fn dqn_with_her_solves_40_and_50_bits() {
         .unwrap();
         assert!(s.best_success_rate >= 0.9, "{n} bits: {s:?}");
     }
-    let mut c = bitflip(40, Strategy::None, 30);
+    let mut c = bitflip(40, Strategy::None, 40);
     c.training.n_cycles = 50;
     let s = train(&c, &dir.path().join("none40"), &RunOptions::default()).unwrap();
     assert!(s.best_success_rate <= 0.1, "40 bits without HER: {s:?}");
