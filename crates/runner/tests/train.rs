@@ -205,3 +205,25 @@ fn dqn_with_her_solves_40_and_50_bits() {
     let s = train(&c, &dir.path().join("none40"), &RunOptions::default()).unwrap();
     assert!(s.best_success_rate <= 0.1, "40 bits without HER: {s:?}");
 }
+
+/// Every shipped experiment config parses and validates (typos in presets fail here).
+#[test]
+fn shipped_configs_are_valid() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
+    let mut dirs = vec![root];
+    let mut checked = 0;
+    while let Some(dir) = dirs.pop() {
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                if path.file_name().is_some_and(|n| n != "robots") {
+                    dirs.push(path);
+                }
+            } else if path.extension().is_some_and(|e| e == "toml") {
+                TrainConfig::load(&path).unwrap_or_else(|e| panic!("{e}"));
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked >= 10, "only {checked} configs found");
+}
