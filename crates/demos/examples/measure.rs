@@ -1,0 +1,67 @@
+//! Scripted success rates and generation time:
+//! `cargo run --release -p herd-demos --example measure -- [episodes] [threads] [tasks...]`
+//! (defaults: 1000 episodes, 2 threads, reach push slide pick_place stack).
+
+use std::time::Instant;
+
+use herd_demos::{DemoOptions, ScriptParams, generate_with, parse_task};
+use herd_sim::ArmEnvConfig;
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let episodes: usize = args
+        .first()
+        .map(|s| s.parse().expect("episodes"))
+        .unwrap_or(1000);
+    let threads: usize = args
+        .get(1)
+        .map(|s| s.parse().expect("threads"))
+        .unwrap_or(2);
+    let tasks: Vec<&str> = if args.len() > 2 {
+        args[2..].iter().map(|s| s.as_str()).collect()
+    } else {
+        vec!["reach", "push", "slide", "pick_place", "stack"]
+    };
+    let options = DemoOptions {
+        record_scene: false,
+        ..Default::default()
+    };
+    for task in tasks {
+        let mut config = ArmEnvConfig::for_task(parse_task(task).expect("task"));
+        config.robot.urdf = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../configs/robots/panda.urdf"
+        )
+        .into();
+        let start = Instant::now();
+        let mut params = ScriptParams::from_config(&config);
+        // Tuning knob for this example only: HERD_SLIDE_KICK overrides the strike model.
+        if let Ok(kick) = std::env::var("HERD_SLIDE_KICK") {
+            params.slide_kick = kick.parse().expect("HERD_SLIDE_KICK");
+        }
+        let generated = generate_with(&config, &params, episodes, 0, &options, threads, None)
+            .expect("generate");
+        let wall = start.elapsed().as_secs_f64();
+        let r = &generated.report;
+        let failed: Vec<u64> = generated
+            .episodes
+            .iter()
+            .zip(&generated.seeds)
+            .enumerate()
+            .filter(|(_, (e, _))| !e.success())
+            .map(|(i, _)| i as u64)
+            .take(10)
+            .collect();
+        println!(
+            "{task:<11} success {:.3} ({}/{}), mean length {:.1}, diverged {}, {:.2} s ({} threads); first failed episodes {:?}",
+            r.success_rate,
+            r.successes,
+            r.attempted,
+            r.mean_length,
+            r.diverged,
+            wall,
+            threads,
+            failed
+        );
+    }
+}

@@ -1,0 +1,68 @@
+use std::path::Path;
+
+use herd_record::{DemoMeta, DemoWriter, EpisodeKind, WriteReport, sha256_file};
+use herd_sim::{ArmEnvConfig, Task};
+
+use crate::{DemoError, DemoOptions, Generated};
+
+/// The metadata of a demo file generated from `config` with `seed` and `options`: task, robot
+/// file and its SHA-256, action mode, seed, dimensions, step duration, and the generator
+/// settings (`generator.demonstrator`, the [`DemoOptions`], `generator.n_blocks` for Stack,
+/// and the run's `attempted` / `success_rate`).
+pub fn demo_meta(
+    config: &ArmEnvConfig,
+    seed: u64,
+    options: &DemoOptions,
+    generated: &Generated,
+) -> Result<DemoMeta, DemoError> {
+    let points = if config.task == Task::Reach {
+        1
+    } else {
+        config.object_count()
+    };
+    let observation_dim = if config.task == Task::Reach {
+        10
+    } else {
+        10 + 15 * config.object_count()
+    };
+    let mut meta = DemoMeta::new(config.task.name(), observation_dim, 3 * points, 4);
+    meta.kind = EpisodeKind::Demo;
+    meta.robot = config.robot.urdf.display().to_string();
+    meta.robot_sha256 = sha256_file(&config.robot.urdf)?;
+    meta.action_mode = "cartesian".into();
+    meta.seed = Some(seed);
+    meta.step_duration_ns = (config.physics.control_period * 1e9).round() as u64;
+    let generator = &mut meta.generator;
+    generator.insert("demonstrator".into(), "scripted".into());
+    for (key, value) in options.metadata() {
+        generator.insert(key, value);
+    }
+    if config.task == Task::Stack {
+        generator.insert("n_blocks".into(), config.n_blocks.to_string());
+    }
+    generator.insert("attempted".into(), generated.report.attempted.to_string());
+    generator.insert(
+        "success_rate".into(),
+        generated.report.success_rate.to_string(),
+    );
+    Ok(meta)
+}
+
+/// Writes `generated` (made from `config` with `seed` and `options`) to the MCAP demo file
+/// `path` through herd-record, with the scene channel when the episodes carry scenes.
+/// Deterministic: the same inputs give the same bytes.
+pub fn write_demo_file(
+    path: &Path,
+    config: &ArmEnvConfig,
+    seed: u64,
+    options: &DemoOptions,
+    generated: &Generated,
+) -> Result<WriteReport, DemoError> {
+    let meta = demo_meta(config, seed, options, generated)?;
+    let mut writer = DemoWriter::create(path, &meta)?;
+    for (i, episode) in generated.episodes.iter().enumerate() {
+        let scenes = generated.scenes.as_ref().map(|all| all[i].as_slice());
+        writer.write_episode(episode, Some(generated.seeds[i]), scenes)?;
+    }
+    Ok(writer.finish()?)
+}

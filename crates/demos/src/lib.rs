@@ -1,0 +1,60 @@
+//! # herd-demos — the scripted demonstrator and demo generation
+//!
+//! This crate owns the scripted expert of herd's arm tasks and `gen-demos`: running it over
+//! seeded episodes of herd-sim and writing the result as an MCAP demo file through
+//! herd-record (`docs/demo-format.md`).
+//!
+//! * [`ScriptedDemonstrator`] — a [`herd_core::Policy`] for every task that works from the
+//!   observation alone (plus the static [`ScriptParams`]: table height, object size, gains),
+//!   producing 4-d Cartesian actions `(dx, dy, dz, gripper)` with a proportional gain of 6 on
+//!   the position error and phases with hysteresis:
+//!   Reach — go to the goal; Push — rise, go behind the block on the goal → block line, lower,
+//!   push toward the goal correcting sideways drift, back off; Slide — the same approach,
+//!   then push the puck with rising speed until its speed `v` satisfies `v² / 2a ≥` the
+//!   distance left (`a` the friction deceleration), brake and let it slide;
+//!   PickAndPlace — above the block, descend, close, lift, carry (compensating the block's
+//!   offset in the hand), hold at the goal, regrasp if it slips; Stack-N — the same per block
+//!   in turn, set down on the tower, release, retreat upward, next block; a later block
+//!   sitting on the tower spot is first moved to a free spot, and a knocked-off block is
+//!   redone.
+//! * [`DemoOptions`] — imperfect demos on purpose: action noise, waypoint jitter, a fraction
+//!   of poor episodes ([`PoorKind`]: random actions for a stretch, early release), keep only
+//!   successes, record the scene channel.
+//! * [`generate`] → [`Generated`] (episodes, seeds, scene frames, [`GenerateReport`] with the
+//!   success rate) on an explicit rayon pool, episode `i` seeded with [`episode_seed`], so the
+//!   output does not depend on the thread count; [`write_demo_file`] (metadata via
+//!   [`demo_meta`]); [`scene_frame`] converts herd-sim's `Scene` to herd-record's
+//!   `SceneFrame`.
+//! * [`gen_demos_command`] / [`gen_demos_with_config`] → [`GenDemosSummary`] (with an
+//!   indicatif progress bar) and [`inspect_command`], called by `cargo xtask`.
+//!
+//! It depends on herd-core, herd-sim and herd-record, and must not depend on the learner, the
+//! buffers or the runner. Demo files are bit-for-bit deterministic for a seed; only the
+//! command functions read the clock (`wall_s` of the summary, never written to a file).
+//!
+//! Limitations: Cartesian action mode only (no joint-mode demonstrator); the script knows the
+//! table height and object size from the environment config, not from the observation; Slide's
+//! strike assumes the Coulomb deceleration of the configured frictions; Stack's scripted
+//! success falls with the number of blocks (measured for 2).
+
+mod command;
+mod demonstrator;
+mod error;
+mod file;
+mod generate;
+mod observation;
+mod options;
+mod params;
+mod scene;
+mod script;
+
+pub use command::{
+    GenDemosSummary, gen_demos_command, gen_demos_with_config, inspect_command, parse_task,
+};
+pub use demonstrator::{PoorKind, ScriptedDemonstrator};
+pub use error::DemoError;
+pub use file::{demo_meta, write_demo_file};
+pub use generate::{GenerateReport, Generated, episode_seed, generate, generate_with};
+pub use options::DemoOptions;
+pub use params::ScriptParams;
+pub use scene::scene_frame;

@@ -1,0 +1,752 @@
+//! The phase machines of the scripted expert, one per task family. Each step maps the
+//! observation (through [`ObsView`]) to a [`Command`]: a tool position to move toward with
+//! the proportional gain, or a velocity, plus the gripper command. Phase changes use
+//! hysteresis (a phase is entered on a tight tolerance and left only on a loose one), so that
+//! noise in the observation or the actions does not make the script dither.
+
+use herd_sim::Task;
+
+use crate::observation::ObsView;
+use crate::params::ScriptParams;
+
+/// Gripper commands of the Cartesian action.
+pub(crate) const OPEN: f32 = 1.0;
+pub(crate) const CLOSE: f32 = -1.0;
+
+/// What one step asks of the controller.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Motion {
+    /// Move toward this tool position with the proportional gain, at most `max` action
+    /// units per axis.
+    To { target: [f64; 3], max: f64 },
+    /// Move by this many action units (dx, dy, dz), already scaled.
+    Velocity([f64; 3]),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Command {
+    pub motion: Motion,
+    pub gripper: f32,
+}
+
+/// Per-episode waypoint offsets (m), drawn once per episode for imperfect demos.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub(crate) struct Jitter {
+    /// Added to the grasp point (or the push contact point).
+    pub grasp: [f64; 3],
+    /// Added to the goal / placing point.
+    pub place: [f64; 3],
+}
+
+/// The script's state: which phase of which task.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum Script {
+    Reach,
+    Push(PushPhase),
+    Slide(SlidePhase),
+    Pick(Picker),
+    Stack(Stacker),
+}
+
+impl Script {
+    pub fn new(task: Task) -> Script {
+        match task {
+            Task::Reach => Script::Reach,
+            Task::Push => Script::Push(PushPhase::Rise),
+            Task::Slide => Script::Slide(SlidePhase::Rise),
+            Task::PickPlace => Script::Pick(Picker::default()),
+            Task::Stack => Script::Stack(Stacker::default()),
+        }
+    }
+
+    /// Whether the script is carrying a block right now (where a wrong release bites).
+    pub fn carrying(&self) -> bool {
+        match self {
+            Script::Pick(p) => p.phase == PickPhase::Carry,
+            Script::Stack(s) => s.picker.phase == PickPhase::Carry,
+            _ => false,
+        }
+    }
+
+    pub fn step(
+        &mut self,
+        p: &ScriptParams,
+        view: &ObsView,
+        goal: &[f64],
+        jitter: &Jitter,
+    ) -> Command {
+        let g = view.gripper();
+        match self {
+            Script::Reach => Command {
+                motion: Motion::To {
+                    target: add(goal3(goal, 0), jitter.place),
+                    max: 1.0,
+                },
+                gripper: CLOSE,
+            },
+            Script::Push(phase) => {
+                push_step(phase, p, view, add(goal3(goal, 0), jitter.place), jitter)
+            }
+            Script::Slide(phase) => {
+                slide_step(phase, p, view, add(goal3(goal, 0), jitter.place), jitter)
+            }
+            Script::Pick(picker) => {
+                let dest = add(goal3(goal, 0), jitter.place);
+                let carry_z = p.table_height + p.object_half_height + 0.03;
+                let how = Carry {
+                    carry_z,
+                    lift_first: false,
+                    place: false,
+                };
+                picker.step(
+                    p,
+                    g,
+                    view.object(0),
+                    view.finger_opening(),
+                    dest,
+                    how,
+                    jitter,
+                )
+            }
+            Script::Stack(stacker) => stacker.step(p, view, goal, jitter),
+        }
+    }
+}
+
+/// Most phase changes one step may make; a script that would cycle between two phases
+/// holds still for the step instead (and decides again on the next observation).
+const MAX_TRANSITIONS: usize = 6;
+
+fn hold(g: [f64; 3], gripper: f32) -> Command {
+    Command {
+        motion: Motion::To {
+            target: g,
+            max: 1.0,
+        },
+        gripper,
+    }
+}
+
+// ---- small vector helpers ----------------------------------------------------------------
+
+pub(crate) fn add(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+pub(crate) fn norm(a: [f64; 3]) -> f64 {
+    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
+}
+fn xy_distance(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
+}
+fn goal3(goal: &[f64], i: usize) -> [f64; 3] {
+    [goal[3 * i], goal[3 * i + 1], goal[3 * i + 2]]
+}
+/// Unit vector from `from` to `to` in the horizontal plane (+x if they coincide).
+fn unit_xy(from: [f64; 3], to: [f64; 3]) -> [f64; 3] {
+    let d = [to[0] - from[0], to[1] - from[1], 0.0];
+    let n = norm(d);
+    if n < 1e-6 {
+        [1.0, 0.0, 0.0]
+    } else {
+        [d[0] / n, d[1] / n, 0.0]
+    }
+}
+/// Horizontal distance from `point` to the segment `a`–`b`.
+fn segment_distance_xy(point: [f64; 3], a: [f64; 3], b: [f64; 3]) -> f64 {
+    let ab = [b[0] - a[0], b[1] - a[1], 0.0];
+    let ap = [point[0] - a[0], point[1] - a[1], 0.0];
+    let length2 = dot_xy(ab, ab);
+    let t = if length2 < 1e-12 {
+        0.0
+    } else {
+        (dot_xy(ap, ab) / length2).clamp(0.0, 1.0)
+    };
+    xy_distance(point, [a[0] + ab[0] * t, a[1] + ab[1] * t, 0.0])
+}
+
+/// `q` moved inside the tool box (with a 5 mm margin) in x and y.
+fn inside_workspace(p: &ScriptParams, q: [f64; 3]) -> [f64; 3] {
+    let clamp = |k: usize| q[k].clamp(p.workspace_min[k] + 0.005, p.workspace_max[k] - 0.005);
+    [clamp(0), clamp(1), q[2]]
+}
+
+fn scale(a: [f64; 3], s: f64) -> [f64; 3] {
+    [a[0] * s, a[1] * s, a[2] * s]
+}
+fn dot_xy(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1]
+}
+
+// ---- Push ------------------------------------------------------------------------------
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum PushPhase {
+    /// Go above the point behind the object on the goal → object line.
+    Rise,
+    /// Lower to pushing height there.
+    Lower,
+    /// Push toward the goal, correcting sideways drift.
+    Push,
+    /// The object is at the goal: back off a little and wait.
+    Done,
+}
+
+/// Distance from the object centre to the tool centre when the closed fingers touch it.
+fn contact_distance(p: &ScriptParams) -> f64 {
+    p.object_half_width + 0.015
+}
+
+/// Moves toward the standing point `behind` (at `low_z`) without sweeping through the object:
+/// up first when low and far, across at a safe height, then down. Returns the command and
+/// whether the tool stands at `behind`.
+fn approach_behind(
+    p: &ScriptParams,
+    g: [f64; 3],
+    o: [f64; 3],
+    behind: [f64; 3],
+    rising: &mut bool,
+) -> Command {
+    let high_z = p.table_height + 2.0 * p.object_half_height + 0.04;
+    let far = xy_distance(g, behind);
+    // Straight across at the current height when the way passes well clear of the object.
+    let clear = segment_distance_xy(o, g, behind) > p.object_half_width + 0.045;
+    let target = if far > 0.02 && clear {
+        *rising = true;
+        [behind[0], behind[1], g[2].max(behind[2])]
+    } else if far > 0.02 {
+        *rising = true;
+        if g[2] < high_z - 0.02 {
+            [g[0], g[1], high_z]
+        } else {
+            [behind[0], behind[1], high_z]
+        }
+    } else {
+        *rising = false;
+        behind
+    };
+    Command {
+        motion: Motion::To { target, max: 1.0 },
+        gripper: CLOSE,
+    }
+}
+
+fn push_step(
+    phase: &mut PushPhase,
+    p: &ScriptParams,
+    view: &ObsView,
+    dest: [f64; 3],
+    jitter: &Jitter,
+) -> Command {
+    let g = view.gripper();
+    let o = view.object(0);
+    let u = unit_xy(o, dest);
+    let push_z = (p.table_height + p.object_half_height).max(p.workspace_min[2]);
+    let contact = contact_distance(p);
+    let behind = add(
+        [
+            o[0] - u[0] * (contact + 0.03),
+            o[1] - u[1] * (contact + 0.03),
+            push_z,
+        ],
+        [jitter.grasp[0], jitter.grasp[1], 0.0],
+    );
+    let remaining = xy_distance(o, dest);
+    let e = sub(g, o);
+    let along = dot_xy(e, u);
+    let lateral = [e[0] - along * u[0], e[1] - along * u[1], 0.0];
+    for _ in 0..MAX_TRANSITIONS {
+        match *phase {
+            PushPhase::Rise | PushPhase::Lower => {
+                if remaining < 0.02 {
+                    *phase = PushPhase::Done;
+                    continue;
+                }
+                let mut rising = false;
+                let command = approach_behind(p, g, o, inside_workspace(p, behind), &mut rising);
+                *phase = if rising {
+                    PushPhase::Rise
+                } else {
+                    PushPhase::Lower
+                };
+                if !rising && (g[2] - push_z).abs() < 0.01 {
+                    *phase = PushPhase::Push;
+                    continue;
+                }
+                return command;
+            }
+            PushPhase::Push => {
+                let misaligned =
+                    norm(lateral) > 0.02 || along > -(p.object_half_width) || along < -0.1;
+                // Near the goal the push direction is ill-defined: stop rather than realign.
+                if remaining < 0.02 || (misaligned && remaining < 0.035) {
+                    *phase = PushPhase::Done;
+                    continue;
+                }
+                if misaligned {
+                    *phase = PushPhase::Rise;
+                    continue;
+                }
+                let speed = (remaining * p.gain).min(0.6);
+                let v = [
+                    u[0] * speed - lateral[0] * p.gain,
+                    u[1] * speed - lateral[1] * p.gain,
+                    (push_z - g[2]) * p.gain,
+                ];
+                return Command {
+                    motion: Motion::Velocity(v),
+                    gripper: CLOSE,
+                };
+            }
+            PushPhase::Done => {
+                if remaining > 0.04 {
+                    *phase = PushPhase::Rise;
+                    continue;
+                }
+                // Back off along the line, clear of the object, and stay.
+                let back = [
+                    o[0] - u[0] * (contact + 0.03),
+                    o[1] - u[1] * (contact + 0.03),
+                    g[2],
+                ];
+                let target = if along > -(contact + 0.02) { back } else { g };
+                return Command {
+                    motion: Motion::To { target, max: 0.3 },
+                    gripper: CLOSE,
+                };
+            }
+        }
+    }
+    hold(g, CLOSE)
+}
+
+// ---- Slide -----------------------------------------------------------------------------
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum SlidePhase {
+    /// Go above the point behind the puck on the goal → puck line.
+    Rise,
+    /// Lower to striking height there.
+    Lower,
+    /// Creep forward until the fingers touch the puck (no kick: a hand arriving fast throws
+    /// the puck off at more than its own speed).
+    Touch,
+    /// Push the puck in contact with rising speed (at most the speed `v` that makes it stop
+    /// at the goal, `v² = 2 a d`) until it moves that fast. `speed` is the commanded hand
+    /// speed in action units.
+    Strike { speed: f64 },
+    /// Brake the hand (the puck slides off) for a few steps.
+    Brake { steps: u32 },
+    /// Stay clear and let the puck slide.
+    Done,
+}
+
+/// Corner of the closed finger pair's footprint that leads in direction `u` (tool frame =
+/// world frame up to the fixed yaw 0): pushing the round puck with a corner makes the
+/// contact normal, hence the puck's direction, point from the corner through its centre.
+fn leading_corner(p: &ScriptParams, u: [f64; 3]) -> [f64; 3] {
+    let [wx, wy] = p.pusher_half_extents;
+    let sign = |v: f64| if v >= 0.0 { 1.0 } else { -1.0 };
+    [wx * sign(u[0]), wy * sign(u[1]), 0.0]
+}
+
+fn slide_step(
+    phase: &mut SlidePhase,
+    p: &ScriptParams,
+    view: &ObsView,
+    dest: [f64; 3],
+    jitter: &Jitter,
+) -> Command {
+    let g = view.gripper();
+    let o = view.object(0);
+    let u = unit_xy(o, dest);
+    let strike_z = (p.table_height + p.object_half_height).max(p.workspace_min[2]);
+    let corner = leading_corner(p, u);
+    let r = p.object_half_width;
+    // Tool position that puts the leading corner `gap` behind the puck on the line.
+    let standing = |gap: f64| {
+        add(
+            [
+                o[0] - u[0] * (r + gap) - corner[0],
+                o[1] - u[1] * (r + gap) - corner[1],
+                strike_z,
+            ],
+            [jitter.grasp[0], jitter.grasp[1], 0.0],
+        )
+    };
+    let remaining = xy_distance(o, dest);
+    let contact = add(g, corner);
+    let e = sub(contact, o);
+    let along = dot_xy(e, u);
+    let lateral = [e[0] - along * u[0], e[1] - along * u[1], 0.0];
+    let dt = p.step_duration;
+    let puck_speed = dot_xy(view.object_velocity(0), u) / dt;
+    let needed = (2.0 * p.slide_deceleration * remaining).sqrt();
+    let units_per_speed = dt / p.action_scale;
+    let steer = |speed: f64| Command {
+        motion: Motion::Velocity([
+            u[0] * speed - lateral[0] * p.gain,
+            u[1] * speed - lateral[1] * p.gain,
+            (strike_z - g[2]) * p.gain,
+        ]),
+        gripper: CLOSE,
+    };
+    for _ in 0..MAX_TRANSITIONS {
+        match *phase {
+            SlidePhase::Rise | SlidePhase::Lower => {
+                if remaining < 0.02 {
+                    *phase = SlidePhase::Done;
+                    continue;
+                }
+                let mut rising = false;
+                let command =
+                    approach_behind(p, g, o, inside_workspace(p, standing(0.02)), &mut rising);
+                *phase = if rising {
+                    SlidePhase::Rise
+                } else {
+                    SlidePhase::Lower
+                };
+                if !rising
+                    && (g[2] - strike_z).abs() < 0.008
+                    && xy_distance(g, inside_workspace(p, standing(0.02))) < 0.01
+                    && norm(view.gripper_velocity()) < 0.004
+                {
+                    *phase = SlidePhase::Touch;
+                    continue;
+                }
+                return command;
+            }
+            SlidePhase::Touch => {
+                if norm(lateral) > 0.03 || along < -(r + 0.06) {
+                    *phase = SlidePhase::Rise;
+                    continue;
+                }
+                if along > -(r + 0.004) || puck_speed > 0.02 {
+                    *phase = SlidePhase::Strike { speed: 0.1 };
+                    continue;
+                }
+                return steer(0.12);
+            }
+            SlidePhase::Strike { speed } => {
+                if norm(lateral) > 0.025 || along < -(r + 0.12) {
+                    *phase = SlidePhase::Rise;
+                    continue;
+                }
+                // The puck leaves the hand faster than the hand moves (`slide_kick` times):
+                // the hand aims at needed / kick, and stops once the puck is fast enough.
+                if puck_speed >= 0.95 * needed || g[0] > p.workspace_max[0] - 0.03 {
+                    *phase = SlidePhase::Brake { steps: 0 };
+                    continue;
+                }
+                let cap = (needed * units_per_speed / p.slide_kick).min(1.0);
+                // Quick ramp while far below the aim, fine near it.
+                let ramp = if speed < 0.7 * cap { 0.15 } else { 0.05 };
+                let speed = (speed + ramp).min(cap);
+                *phase = SlidePhase::Strike { speed };
+                return steer(speed);
+            }
+            SlidePhase::Brake { steps } => {
+                if steps >= 3 {
+                    *phase = SlidePhase::Done;
+                    continue;
+                }
+                *phase = SlidePhase::Brake { steps: steps + 1 };
+                let v = view.gripper_velocity();
+                // Pull the commanded target back behind the moving hand.
+                let back = scale(v, -1.5 / p.action_scale);
+                return Command {
+                    motion: Motion::Velocity([back[0], back[1], (strike_z + 0.02 - g[2]) * p.gain]),
+                    gripper: CLOSE,
+                };
+            }
+            SlidePhase::Done => {
+                return Command {
+                    motion: Motion::To {
+                        target: [g[0], g[1], strike_z + 0.03],
+                        max: 1.0,
+                    },
+                    gripper: CLOSE,
+                };
+            }
+        }
+    }
+    hold(g, CLOSE)
+}
+
+// ---- PickAndPlace, and one block of Stack --------------------------------------------------
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub(crate) enum PickPhase {
+    /// Above the object, fingers opening.
+    #[default]
+    Approach,
+    /// Down around the object.
+    Descend,
+    /// Close the fingers (counting steps).
+    Grasp,
+    /// Lift and carry the object to its destination, and hold it there.
+    Carry,
+    /// Open the fingers (Stack).
+    Release,
+    /// Move up, clear of the placed block (Stack).
+    Retreat,
+}
+
+/// How a [`Picker`] carries its object.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Carry {
+    /// Height of the object's centre while it travels, m.
+    pub carry_z: f64,
+    /// Lift vertically to `carry_z` before moving across (other blocks around).
+    pub lift_first: bool,
+    /// Set the object down at the destination, release it and retreat upward (then
+    /// [`Picker::finished`]); otherwise hold it there.
+    pub place: bool,
+}
+
+#[derive(Debug, Clone, PartialEq, Default)]
+pub(crate) struct Picker {
+    pub phase: PickPhase,
+    /// Steps spent in the current phase.
+    pub steps: u32,
+}
+
+impl Picker {
+    fn enter(&mut self, phase: PickPhase) {
+        self.phase = phase;
+        self.steps = 0;
+    }
+
+    /// One step of picking the object at `o` and bringing it to `dest` as `how` says.
+    #[allow(clippy::too_many_arguments)]
+    fn step(
+        &mut self,
+        p: &ScriptParams,
+        g: [f64; 3],
+        o: [f64; 3],
+        opening: f64,
+        dest: [f64; 3],
+        how: Carry,
+        jitter: &Jitter,
+    ) -> Command {
+        let Carry {
+            carry_z,
+            lift_first,
+            place,
+        } = how;
+        let width = 2.0 * p.object_half_width;
+        let grasp_point = add(o, jitter.grasp);
+        let to = |target: [f64; 3], gripper: f32| Command {
+            motion: Motion::To { target, max: 1.0 },
+            gripper,
+        };
+        for _ in 0..MAX_TRANSITIONS {
+            self.steps += 1;
+            match self.phase {
+                PickPhase::Approach => {
+                    let above = [grasp_point[0], grasp_point[1], o[2] + 0.04];
+                    let xy = xy_distance(g, above);
+                    if xy < 0.01 && opening > width + 0.015 {
+                        self.enter(PickPhase::Descend);
+                        continue;
+                    }
+                    // Rise before moving across when low (after a failed grasp).
+                    let target = if xy > 0.02 && g[2] < o[2] + 0.02 {
+                        [g[0], g[1], o[2] + 0.04]
+                    } else {
+                        above
+                    };
+                    return to(target, OPEN);
+                }
+                PickPhase::Descend => {
+                    if xy_distance(g, grasp_point) > 0.025 {
+                        self.enter(PickPhase::Approach);
+                        continue;
+                    }
+                    if norm(sub(g, grasp_point)) < 0.01 {
+                        self.enter(PickPhase::Grasp);
+                        continue;
+                    }
+                    return to(grasp_point, OPEN);
+                }
+                PickPhase::Grasp => {
+                    let closed_on_object = opening < width + 0.006;
+                    if (self.steps >= 3 && closed_on_object) || self.steps >= 8 {
+                        self.enter(PickPhase::Carry);
+                        continue;
+                    }
+                    return to(grasp_point, CLOSE);
+                }
+                PickPhase::Carry => {
+                    let offset = sub(o, g);
+                    let held = norm(offset) < 0.03 && opening > 0.6 * width;
+                    if !held {
+                        self.enter(PickPhase::Approach);
+                        continue;
+                    }
+                    let xy = xy_distance(o, dest);
+                    if place && xy < 0.01 && (o[2] - dest[2]).abs() < 0.012 {
+                        self.enter(PickPhase::Release);
+                        continue;
+                    }
+                    let object_target = if xy > 0.02 {
+                        if lift_first && o[2] < carry_z - 0.015 && xy > 0.04 {
+                            // Straight up first, clear of the other blocks.
+                            [o[0], o[1], carry_z]
+                        } else {
+                            [dest[0], dest[1], dest[2].max(carry_z)]
+                        }
+                    } else if place {
+                        add(dest, [0.0, 0.0, 0.004])
+                    } else {
+                        dest
+                    };
+                    return to(sub(object_target, offset), CLOSE);
+                }
+                PickPhase::Release => {
+                    if self.steps >= 3 && opening > width + 0.012 {
+                        self.enter(PickPhase::Retreat);
+                        continue;
+                    }
+                    return to(g, OPEN);
+                }
+                PickPhase::Retreat => {
+                    return to([g[0], g[1], dest[2] + 0.07], OPEN);
+                }
+            }
+        }
+        hold(
+            g,
+            if self.phase == PickPhase::Carry {
+                CLOSE
+            } else {
+                OPEN
+            },
+        )
+    }
+
+    /// Whether a placing run has released its block and cleared it.
+    fn finished(&self, g: [f64; 3], dest: [f64; 3]) -> bool {
+        self.phase == PickPhase::Retreat && g[2] > dest[2] + 0.045
+    }
+}
+
+// ---- Stack -----------------------------------------------------------------------------
+
+#[derive(Debug, Clone, PartialEq, Default)]
+pub(crate) struct Stacker {
+    /// The block being placed (blocks below it are on the tower).
+    pub block: usize,
+    /// A block moved out of the tower spot first, and where it goes.
+    pub clearing: Option<(usize, [f64; 3])>,
+    pub picker: Picker,
+    /// Every block is placed: hold above the tower.
+    pub done: bool,
+}
+
+impl Stacker {
+    fn step(&mut self, p: &ScriptParams, view: &ObsView, goal: &[f64], jitter: &Jitter) -> Command {
+        let n = view.objects;
+        let g = view.gripper();
+        let opening = view.finger_opening();
+        let idle = matches!(self.picker.phase, PickPhase::Approach | PickPhase::Retreat);
+        // A placed block knocked off its target: redo from it.
+        if idle && self.clearing.is_none() {
+            let fallen =
+                (0..self.block.min(n)).find(|&j| norm(sub(view.object(j), goal3(goal, j))) > 0.03);
+            if let Some(j) = fallen {
+                self.block = j;
+                self.done = false;
+                self.picker = Picker::default();
+            }
+        }
+        if self.done || self.block >= n {
+            self.done = true;
+            let top = goal3(goal, n - 1);
+            return Command {
+                motion: Motion::To {
+                    target: [g[0], g[1], g[2].max(top[2] + 0.07)],
+                    max: 1.0,
+                },
+                gripper: OPEN,
+            };
+        }
+        // Before starting a block, move any later block off its tower spot.
+        if self.clearing.is_none() && self.picker.phase == PickPhase::Approach {
+            let spot = goal3(goal, self.block);
+            let blocker = (self.block + 1..n).find(|&j| {
+                let o = view.object(j);
+                xy_distance(o, spot) < 2.0 * p.object_half_width + 0.02
+                    && o[2] < p.table_height + 3.0 * p.object_half_height
+            });
+            if let Some(j) = blocker {
+                let others: Vec<[f64; 3]> =
+                    (0..n).filter(|&k| k != j).map(|k| view.object(k)).collect();
+                let parking = parking_spot(p, spot, view.object(j), &others);
+                self.clearing = Some((j, parking));
+            }
+        }
+        // The carried block's bottom clears the tower (or the blocks on the table) by 2 cm.
+        let size = 2.0 * p.object_half_height;
+        let carry_z =
+            p.table_height + size * self.block.max(1) as f64 + p.object_half_height + 0.02;
+        let (object, dest) = match self.clearing {
+            Some((j, parking)) => (j, parking),
+            None => (self.block, add(goal3(goal, self.block), jitter.place)),
+        };
+        let how = Carry {
+            carry_z,
+            lift_first: true,
+            place: true,
+        };
+        if self.picker.finished(g, dest) {
+            if self.clearing.take().is_none() {
+                self.block += 1;
+            }
+            self.picker = Picker::default();
+            return self.step(p, view, goal, jitter);
+        }
+        let jitter_here = if self.clearing.is_some() {
+            Jitter::default()
+        } else {
+            *jitter
+        };
+        self.picker
+            .step(p, g, view.object(object), opening, dest, how, &jitter_here)
+    }
+}
+
+/// A free table spot for a block moved out of the tower spot: 12 cm from the spot, in the
+/// first of 12 directions (starting from the block's own) that keeps 8 cm from every other
+/// block and stays inside the tool box.
+fn parking_spot(
+    p: &ScriptParams,
+    spot: [f64; 3],
+    block: [f64; 3],
+    others: &[[f64; 3]],
+) -> [f64; 3] {
+    let start = (block[1] - spot[1]).atan2(block[0] - spot[0]);
+    let z = p.table_height + p.object_half_height;
+    let inside = |q: [f64; 3]| {
+        (0..2).all(|k| q[k] > p.workspace_min[k] + 0.05 && q[k] < p.workspace_max[k] - 0.05)
+    };
+    let mut fallback = None;
+    for k in 0..12 {
+        let angle = start + k as f64 * std::f64::consts::TAU / 12.0;
+        let q = [
+            spot[0] + 0.12 * angle.cos(),
+            spot[1] + 0.12 * angle.sin(),
+            z,
+        ];
+        if !inside(q) {
+            continue;
+        }
+        fallback.get_or_insert(q);
+        if others.iter().all(|o| xy_distance(*o, q) > 0.08) {
+            return q;
+        }
+    }
+    fallback.unwrap_or([spot[0] + 0.12, spot[1], z])
+}

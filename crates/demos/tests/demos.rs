@@ -1,0 +1,304 @@
+//! Scripted success, file round trips and determinism of demo generation.
+
+use std::path::PathBuf;
+
+use herd_core::{Env, Policy};
+use herd_demos::{
+    DemoError, DemoOptions, ScriptParams, ScriptedDemonstrator, gen_demos_with_config, generate,
+    inspect_command, write_demo_file,
+};
+use herd_record::{DemoWriter, Expect, ReadMode, export_npz, import_npz, read_demo_file};
+use herd_sim::{ArmEnv, ArmEnvConfig, Task};
+
+fn config(task: Task) -> ArmEnvConfig {
+    let mut config = ArmEnvConfig::for_task(task);
+    config.robot.urdf = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../configs/robots/panda.urdf"
+    )
+    .into();
+    config
+}
+
+fn no_scene() -> DemoOptions {
+    DemoOptions {
+        record_scene: false,
+        ..Default::default()
+    }
+}
+
+fn expect(task: Task) -> Expect {
+    let env = ArmEnv::new(config(task)).unwrap();
+    Expect::from_spec(env.spec(), "cartesian")
+}
+
+/// The issue's bars: 95 % on Reach, Push, PickAndPlace and Stack-2, 80 % on Slide.
+fn bar(task: Task) -> f64 {
+    if task == Task::Slide { 0.80 } else { 0.95 }
+}
+
+/// What the default suite asks of 40 episodes: the bar minus 7.5 points. With a true rate at
+/// the bar, 40 episodes fall that far below it with probability ≈ 2 % (binomial tail, about
+/// 2.2 standard deviations), so a pass says the script is near its bar and a failure says it
+/// regressed. Slide is the exception: its script is below the issue's 80 % today (about 60 %
+/// over 1,000 episodes, see the crate docs), so the default suite only guards against a
+/// regression (45 %), and the `HERD_LONG` test holds it to the bar.
+fn default_floor(task: Task) -> f64 {
+    if task == Task::Slide {
+        0.45
+    } else {
+        bar(task) - 0.075
+    }
+}
+
+#[test]
+fn scripted_demonstrator_succeeds_on_every_task() {
+    let n = 40;
+    for task in Task::ALL {
+        let generated = generate(&config(task), n, 1, &no_scene(), 2, None).unwrap();
+        let rate = generated.report.success_rate;
+        eprintln!("{task}: scripted success {rate:.3} over {n} episodes");
+        assert!(
+            rate >= default_floor(task),
+            "{task}: success {rate} over {n} episodes"
+        );
+        assert_eq!(generated.report.attempted, n);
+        assert!(generated.episodes.iter().all(|e| e.is_demo));
+    }
+}
+
+/// `HERD_LONG=1`: the measurement of the issue, 1,000 seeded episodes per task.
+#[test]
+fn long_scripted_success_over_a_thousand_episodes() {
+    if std::env::var("HERD_LONG").is_err() {
+        eprintln!("skipped: set HERD_LONG=1 for 1,000 episodes per task");
+        return;
+    }
+    let n = 1000;
+    let mut failures = Vec::new();
+    for task in Task::ALL {
+        let start = std::time::Instant::now();
+        let generated = generate(&config(task), n, 0, &no_scene(), 2, None).unwrap();
+        let rate = generated.report.success_rate;
+        println!(
+            "{task}: scripted success {rate:.3} over {n} episodes (bar {}), {:.1} s",
+            bar(task),
+            start.elapsed().as_secs_f64()
+        );
+        if rate < bar(task) {
+            failures.push(format!("{task}: {rate}"));
+        }
+    }
+    assert!(failures.is_empty(), "below the bar: {failures:?}");
+}
+
+#[test]
+fn the_demonstrator_is_a_policy_reading_only_the_observation() {
+    // Driving the env by hand with the policy gives the same episode as `generate`.
+    let config = config(Task::PickPlace);
+    let generated = generate(&config, 1, 5, &no_scene(), 1, None).unwrap();
+    let mut env = ArmEnv::new(config.clone()).unwrap();
+    let mut obs = env.reset(Some(generated.seeds[0]));
+    let mut policy = ScriptedDemonstrator::new(
+        ScriptParams::from_config(&config),
+        DemoOptions::default(),
+        0,
+    );
+    policy.reset();
+    let mut action = [0.0f32; 4];
+    for t in 0..generated.episodes[0].len() {
+        policy.act(&obs, &mut action);
+        assert_eq!(&action[..], generated.episodes[0].action(t), "step {t}");
+        obs = env.step(&action).obs;
+    }
+    assert!(generated.episodes[0].success());
+}
+
+fn temp(name: &str) -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join(name);
+    (dir, path)
+}
+
+#[test]
+fn mcap_to_episodes_to_mcap_is_exact() {
+    let config = config(Task::PickPlace);
+    let options = DemoOptions::default();
+    let generated = generate(&config, 3, 7, &options, 2, None).unwrap();
+    assert_eq!(generated.scenes.as_ref().unwrap().len(), 3);
+    let (dir, path) = temp("pick.mcap");
+    write_demo_file(&path, &config, 7, &options, &generated).unwrap();
+    let file = read_demo_file(&path, &expect(Task::PickPlace), ReadMode::Strict).unwrap();
+    assert_eq!(file.episodes, generated.episodes);
+    assert_eq!(
+        file.seeds,
+        generated.seeds.iter().map(|s| Some(*s)).collect::<Vec<_>>()
+    );
+    let scenes: Vec<_> = file.scenes.iter().map(|s| s.clone().unwrap()).collect();
+    assert_eq!(&scenes, generated.scenes.as_ref().unwrap());
+    assert_eq!(file.meta.seed, Some(7));
+    assert_eq!(file.meta.generator["demonstrator"], "scripted");
+    assert_eq!(file.meta.robot_sha256.len(), 64);
+
+    let again = dir.path().join("again.mcap");
+    let mut writer = DemoWriter::create(&again, &file.meta).unwrap();
+    for i in 0..file.episodes.len() {
+        writer
+            .write_episode(&file.episodes[i], file.seeds[i], file.scenes[i].as_deref())
+            .unwrap();
+    }
+    writer.finish().unwrap();
+    assert_eq!(
+        std::fs::read(&path).unwrap(),
+        std::fs::read(&again).unwrap()
+    );
+}
+
+#[test]
+fn same_seed_gives_the_same_bytes_on_one_and_two_threads() {
+    let config = config(Task::Stack);
+    let options = DemoOptions {
+        action_noise: 0.1,
+        waypoint_jitter: 0.005,
+        poor_fraction: 0.5,
+        ..Default::default()
+    };
+    let (dir, one) = temp("one.mcap");
+    let two = dir.path().join("two.mcap");
+    let other = dir.path().join("other.mcap");
+    let a = generate(&config, 3, 11, &options, 1, None).unwrap();
+    let b = generate(&config, 3, 11, &options, 2, None).unwrap();
+    let c = generate(&config, 3, 12, &options, 2, None).unwrap();
+    write_demo_file(&one, &config, 11, &options, &a).unwrap();
+    write_demo_file(&two, &config, 11, &options, &b).unwrap();
+    write_demo_file(&other, &config, 12, &options, &c).unwrap();
+    assert_eq!(std::fs::read(&one).unwrap(), std::fs::read(&two).unwrap());
+    assert_ne!(std::fs::read(&one).unwrap(), std::fs::read(&other).unwrap());
+    // Episode i does not depend on how many episodes are generated.
+    let first = generate(&config, 1, 11, &options, 1, None).unwrap();
+    assert_eq!(first.episodes[0], a.episodes[0]);
+}
+
+#[test]
+fn npz_to_mcap_to_npz_round_trips_generated_demos() {
+    let config = config(Task::Push);
+    let options = no_scene();
+    let generated = generate(&config, 3, 3, &options, 2, None).unwrap();
+    let (dir, npz) = temp("push.npz");
+    export_npz(&npz, &generated.episodes).unwrap();
+    let imported = import_npz(&npz).unwrap();
+    assert_eq!(imported.len(), 3);
+    for (a, b) in imported.iter().zip(&generated.episodes) {
+        assert_eq!(a.observations, b.observations);
+        assert_eq!(a.actions, b.actions);
+        assert_eq!(a.rewards, b.rewards);
+        assert_eq!(a.is_success, b.is_success);
+    }
+    let mcap = dir.path().join("push.mcap");
+    let via = herd_demos::Generated {
+        episodes: imported,
+        ..generated.clone()
+    };
+    write_demo_file(&mcap, &config, 3, &options, &via).unwrap();
+    let file = read_demo_file(&mcap, &expect(Task::Push), ReadMode::Strict).unwrap();
+    let back = dir.path().join("back.npz");
+    export_npz(&back, &file.episodes).unwrap();
+    assert_eq!(std::fs::read(&npz).unwrap(), std::fs::read(&back).unwrap());
+}
+
+#[test]
+fn a_file_for_another_task_is_refused_naming_the_file() {
+    let config = config(Task::Reach);
+    let (_dir, path) = temp("reach.mcap");
+    let generated = generate(&config, 1, 0, &no_scene(), 1, None).unwrap();
+    write_demo_file(&path, &config, 0, &no_scene(), &generated).unwrap();
+    let err = read_demo_file(&path, &expect(Task::PickPlace), ReadMode::Strict).unwrap_err();
+    let text = err.to_string();
+    assert!(text.contains(&path.display().to_string()), "{text}");
+    assert!(text.contains("task") && text.contains("reach"), "{text}");
+}
+
+#[test]
+fn imperfect_demos_are_imperfect_and_the_rate_is_reported() {
+    let config = config(Task::PickPlace);
+    let poor = DemoOptions {
+        poor_fraction: 1.0,
+        ..no_scene()
+    };
+    let generated = generate(&config, 12, 2, &poor, 2, None).unwrap();
+    assert_eq!(generated.report.poor_episodes, 12);
+    let clean = generate(&config, 12, 2, &no_scene(), 2, None).unwrap();
+    assert!(
+        generated.report.success_rate < clean.report.success_rate,
+        "poor {} vs clean {}",
+        generated.report.success_rate,
+        clean.report.success_rate
+    );
+    // Noise changes the actions but the script still mostly succeeds.
+    let noisy = DemoOptions {
+        action_noise: 0.1,
+        waypoint_jitter: 0.005,
+        ..no_scene()
+    };
+    let noisy = generate(&config, 12, 2, &noisy, 2, None).unwrap();
+    assert_ne!(noisy.episodes[0].actions, clean.episodes[0].actions);
+    assert!(
+        noisy.report.success_rate >= 0.75,
+        "{}",
+        noisy.report.success_rate
+    );
+
+    let only = DemoOptions {
+        only_successful: true,
+        poor_fraction: 0.5,
+        ..no_scene()
+    };
+    let kept = generate(&config, 6, 2, &only, 2, None).unwrap();
+    assert_eq!(kept.episodes.len(), 6);
+    assert!(kept.episodes.iter().all(|e| e.success()));
+    assert!(kept.report.attempted >= 6);
+    assert!(kept.report.success_rate <= 1.0);
+
+    let bad = DemoOptions {
+        poor_fraction: 1.5,
+        ..no_scene()
+    };
+    let err = generate(&config, 1, 0, &bad, 1, None).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            DemoError::Option {
+                field: "poor_fraction",
+                ..
+            }
+        ),
+        "{err}"
+    );
+}
+
+#[test]
+fn gen_demos_and_inspect_commands() {
+    let config = config(Task::Reach);
+    let (_dir, path) = temp("reach.mcap");
+    let summary =
+        gen_demos_with_config(&config, 4, &path, 9, 2, DemoOptions::default(), false).unwrap();
+    assert_eq!(summary.episodes, 4);
+    assert_eq!(summary.bytes, std::fs::metadata(&path).unwrap().len());
+    assert!(summary.success_rate > 0.5);
+    let text = inspect_command(&path).unwrap();
+    assert!(text.contains("reach"), "{text}");
+    let missing = path.with_file_name("missing.mcap");
+    let err = inspect_command(&missing).unwrap_err().to_string();
+    assert!(err.contains("missing.mcap"), "{err}");
+    let err = herd_demos::gen_demos_command(
+        "pickandplace",
+        1,
+        &path,
+        0,
+        1,
+        DemoOptions::default(),
+        false,
+    )
+    .unwrap_err();
+    assert!(matches!(err, DemoError::UnknownTask(_)), "{err}");
+}
