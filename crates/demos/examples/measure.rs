@@ -52,6 +52,28 @@ fn main() {
             .map(|(i, _)| i as u64)
             .take(10)
             .collect();
+        // Failures split by where the object ended along the start → goal line.
+        let (mut short, mut long, mut wide) = (0, 0, 0);
+        for e in generated.episodes.iter().filter(|e| !e.success()) {
+            let start = e.achieved_goal(0);
+            let end = e.achieved_goal(e.len());
+            let goal = e.desired_goal(e.len() - 1);
+            let u = [goal[0] - start[0], goal[1] - start[1]];
+            let length = (u[0] * u[0] + u[1] * u[1]).sqrt().max(1e-6);
+            let d = [end[0] - goal[0], end[1] - goal[1]];
+            let along = (d[0] * u[0] + d[1] * u[1]) / length;
+            let across = (d[0] * u[1] - d[1] * u[0]).abs() / length;
+            if across > along.abs() {
+                wide += 1;
+            } else if along < 0.0 {
+                short += 1;
+            } else {
+                long += 1;
+            }
+        }
+        println!(
+            "{task:<11} failures: {short} short of the goal, {long} beyond it, {wide} beside it"
+        );
         println!(
             "{task:<11} success {:.3} ({}/{}), mean length {:.1}, diverged {}, {:.2} s ({} threads); first failed episodes {:?}",
             r.success_rate,
