@@ -16,11 +16,14 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
-use herd_runner::config::{default_run_dir, TrainConfig};
+use herd_runner::config::{TrainConfig, default_run_dir};
 use herd_runner::train::RunOptions;
 
 #[derive(Parser)]
-#[command(name = "cargo xtask", about = "herd: HER + demonstrations on a simulated arm")]
+#[command(
+    name = "cargo xtask",
+    about = "herd: HER + demonstrations on a simulated arm"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -28,11 +31,13 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Train as a config says (configs/*.toml).
+    /// Train as a config says (configs/*.toml). Without `--config`: the default job (generate
+    /// demos/pick_place_100.mcap if missing, train configs/pick_place_demos.toml, evaluate the
+    /// best checkpoint, write the learning curve).
     Train {
-        /// Experiment config.
+        /// Experiment config [the default job].
         #[arg(long)]
-        config: PathBuf,
+        config: Option<PathBuf>,
         /// Seed (overrides `training.seed`).
         #[arg(long)]
         seed: Option<u64>,
@@ -49,6 +54,36 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Generate scripted demonstrations into an MCAP file.
+    GenDemos {
+        /// `reach`, `push`, `slide`, `pick_place` or `stack`.
+        #[arg(long)]
+        task: String,
+        #[arg(long, default_value_t = 100)]
+        n: usize,
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        #[arg(long, default_value_t = 2)]
+        threads: usize,
+        /// Gaussian noise std added to the scripted actions.
+        #[arg(long, default_value_t = 0.0)]
+        action_noise: f32,
+        /// Std (m) of per-episode waypoint offsets.
+        #[arg(long, default_value_t = 0.0)]
+        waypoint_jitter: f32,
+        /// Fraction of deliberately poor episodes.
+        #[arg(long, default_value_t = 0.0)]
+        poor_fraction: f32,
+        /// Keep only successful episodes.
+        #[arg(long)]
+        only_successful: bool,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Summarise a demo or recorded-episode file; non-zero exit if it cannot be read.
+    Inspect { file: PathBuf },
     /// Score a checkpoint over seeded deterministic episodes.
     Eval {
         #[arg(long)]
@@ -84,6 +119,43 @@ enum Command {
     },
 }
 
+/// The experiment of the default job.
+const DEFAULT_CONFIG: &str = "configs/pick_place_demos.toml";
+/// Demonstrations of the default job: 100 scripted PickAndPlace episodes, seed 0.
+const DEFAULT_DEMOS: (&str, usize, u64) = ("pick_place", 100, 0);
+
+/// Generates the default job's demo file if the config's file is missing.
+fn ensure_default_demos(cfg: &TrainConfig, json: bool) -> Result<()> {
+    let Some(demos) = &cfg.demos else {
+        return Ok(());
+    };
+    if demos.file.exists() {
+        return Ok(());
+    }
+    let (task, n, seed) = DEFAULT_DEMOS;
+    if let Some(parent) = demos.file.parent() {
+        std::fs::create_dir_all(parent)?;
+    }
+    let summary = herd_demos::gen_demos_command(
+        task,
+        n,
+        &demos.file,
+        seed,
+        cfg.training.threads,
+        Default::default(),
+        !json,
+    )?;
+    if !json {
+        println!(
+            "generated {} ({} demos, scripted success {:.3})",
+            demos.file.display(),
+            summary.episodes,
+            summary.success_rate
+        );
+    }
+    Ok(())
+}
+
 fn main() {
     if let Err(e) = run(Cli::parse()) {
         eprintln!("error: {e:#}");
@@ -93,7 +165,16 @@ fn main() {
 
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Train { config, seed, run_dir, init_from, epochs, json } => {
+        Command::Train {
+            config,
+            seed,
+            run_dir,
+            init_from,
+            epochs,
+            json,
+        } => {
+            let default_job = config.is_none();
+            let config = config.unwrap_or_else(|| PathBuf::from(DEFAULT_CONFIG));
             let mut cfg = TrainConfig::load(&config)?;
             if let Some(seed) = seed {
                 cfg.training.seed = seed;
@@ -101,12 +182,22 @@ fn run(cli: Cli) -> Result<()> {
             if let Some(epochs) = epochs {
                 cfg.training.n_epochs = epochs;
             }
+            if default_job {
+                ensure_default_demos(&cfg, json)?;
+            }
             let run_dir = run_dir.unwrap_or_else(|| default_run_dir(&config, cfg.training.seed));
-            let summary = herd_runner::train::train(&cfg, &run_dir, &RunOptions { progress: !json, init_from })
-                .with_context(|| format!("training {}", config.display()))?;
-            if json {
+            let summary = herd_runner::train::train(
+                &cfg,
+                &run_dir,
+                &RunOptions {
+                    progress: !json,
+                    init_from,
+                },
+            )
+            .with_context(|| format!("training {}", config.display()))?;
+            if json && !default_job {
                 println!("{}", serde_json::to_string(&summary)?);
-            } else {
+            } else if !json {
                 println!(
                     "{}: test success {:.3}, mean return {:.2} after {} epochs, {} env steps, {:.1} s -> {}",
                     config.display(),
@@ -118,8 +209,74 @@ fn run(cli: Cli) -> Result<()> {
                     summary.run_dir.display()
                 );
             }
+            if default_job {
+                let best = run_dir.join("best.safetensors");
+                let eval = herd_runner::eval::evaluate(&best, 100, cfg.training.seed + 7)?;
+                if json {
+                    println!(
+                        "{}",
+                        serde_json::to_string(
+                            &serde_json::json!({ "train": summary, "eval": eval })
+                        )?
+                    );
+                } else {
+                    println!(
+                        "best checkpoint: success {:.3} over {} evaluation episodes; curve in {}",
+                        eval.success_rate,
+                        eval.episodes,
+                        run_dir.join("learning_curve.png").display()
+                    );
+                }
+            }
         }
-        Command::Eval { checkpoint, episodes, seed, json } => {
+        Command::GenDemos {
+            task,
+            n,
+            out,
+            seed,
+            threads,
+            action_noise,
+            waypoint_jitter,
+            poor_fraction,
+            only_successful,
+            json,
+        } => {
+            let options = herd_demos::DemoOptions {
+                action_noise,
+                waypoint_jitter,
+                poor_fraction,
+                only_successful,
+                ..Default::default()
+            };
+            if let Some(parent) = out.parent() {
+                std::fs::create_dir_all(parent)?;
+            }
+            let summary =
+                herd_demos::gen_demos_command(&task, n, &out, seed, threads, options, !json)?;
+            if json {
+                println!("{}", serde_json::to_string(&summary)?);
+            } else {
+                println!(
+                    "{}: {} {} demos, success rate {:.3}, mean length {:.1}, {} bytes, {:.1} s",
+                    out.display(),
+                    summary.episodes,
+                    summary.task,
+                    summary.success_rate,
+                    summary.mean_length,
+                    summary.bytes,
+                    summary.wall_s
+                );
+            }
+        }
+        Command::Inspect { file } => {
+            println!("{}", herd_demos::inspect_command(&file)?);
+        }
+        Command::Eval {
+            checkpoint,
+            episodes,
+            seed,
+            json,
+        } => {
             let summary = herd_runner::eval::evaluate(&checkpoint, episodes, seed)?;
             if json {
                 println!("{}", serde_json::to_string(&summary)?);
@@ -133,7 +290,12 @@ fn run(cli: Cli) -> Result<()> {
                 );
             }
         }
-        Command::Plot { groups, metric, x, out } => {
+        Command::Plot {
+            groups,
+            metric,
+            x,
+            out,
+        } => {
             let mut parsed = Vec::new();
             for g in &groups {
                 let (label, dirs) = match g.split_once('=') {
@@ -143,7 +305,8 @@ fn run(cli: Cli) -> Result<()> {
                 let mut tables = Vec::new();
                 for dir in dirs.split(',') {
                     let path = PathBuf::from(dir).join("progress.csv");
-                    let text = std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+                    let text = std::fs::read_to_string(&path)
+                        .with_context(|| format!("reading {}", path.display()))?;
                     tables.push(
                         herd_runner::log::ProgressTable::parse(&text)
                             .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?,

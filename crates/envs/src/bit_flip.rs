@@ -183,7 +183,9 @@ mod tests {
         env.reset(None);
         let start = env.reset(Some(4));
         // Flip bits the target already agrees with, so the goal is never reached.
-        let same: Vec<usize> = (0..n).filter(|&i| start.achieved_goal[i] == start.desired_goal[i]).collect();
+        let same: Vec<usize> = (0..n)
+            .filter(|&i| start.achieved_goal[i] == start.desired_goal[i])
+            .collect();
         assert!(!same.is_empty(), "seed 4 must leave an agreeing bit");
         for t in 1..=n {
             // Flip the same agreeing bit on odd steps and back on even steps: the distance

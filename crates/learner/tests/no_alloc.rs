@@ -35,7 +35,8 @@ fn batch(rows: usize) -> Batch {
     for r in 0..rows {
         let x = r as f32 * 0.01;
         b.observations.extend((0..25).map(|i| (x + i as f32).sin()));
-        b.next_observations.extend((0..25).map(|i| (x + i as f32).cos()));
+        b.next_observations
+            .extend((0..25).map(|i| (x + i as f32).cos()));
         b.desired_goals.extend([x, -x, 0.5]);
         b.actions.extend([0.1, -0.2, 0.3, x.min(1.0)]);
         b.rewards.push(-1.0);
@@ -54,8 +55,16 @@ fn updates_do_not_allocate() {
         match variant {
             1 => config.td3 = Some(Td3Options::default()),
             2 => {
-                config.behaviour_cloning = Some(BehaviourCloning { lambda1: 0.001, lambda2: 0.06, q_filter: true });
-                config.supervised_critic = Some(SupervisedCritic { epsilon: 0.1, margin: 0.5, lambda: 1.0 });
+                config.behaviour_cloning = Some(BehaviourCloning {
+                    lambda1: 0.001,
+                    lambda2: 0.06,
+                    q_filter: true,
+                });
+                config.supervised_critic = Some(SupervisedCritic {
+                    epsilon: 0.1,
+                    margin: 0.5,
+                    lambda: 1.0,
+                });
             }
             _ => {}
         }
@@ -67,6 +76,10 @@ fn updates_do_not_allocate() {
             ddpg.update(&b, true).unwrap();
         }
         ddpg.update_target();
-        assert_eq!(allocations() - before, 0, "variant {variant}: the update path allocated");
+        assert_eq!(
+            allocations() - before,
+            0,
+            "variant {variant}: the update path allocated"
+        );
     }
 }
