@@ -336,27 +336,14 @@ impl Ddpg {
             critic_cache: critics[0].net.cache(act_cap),
             capacity: act_cap,
         };
-        let n = config.norm;
 
         Ok(Ddpg {
             actor_target: actor.clone(),
             actor_adam: Adam::new(actor.n_params(), config.actor_lr),
             actor,
             critics,
-            obs_norm: Normalizer::new(
-                config.observation_dim,
-                n.norm_eps,
-                n.norm_clip,
-                n.clip_raw,
-                n.enabled,
-            ),
-            goal_norm: Normalizer::new(
-                config.goal_dim,
-                n.norm_eps,
-                n.norm_clip,
-                n.clip_raw,
-                n.enabled,
-            ),
+            obs_norm: Normalizer::from_settings(config.observation_dim, &config.norm),
+            goal_norm: Normalizer::from_settings(config.goal_dim, &config.norm),
             ws,
             act_ws,
             rng,

@@ -91,24 +91,11 @@ impl Dqn {
         sizes.push(config.n_actions);
         let q = Mlp::new(&sizes, OutputActivation::Linear, &mut rng);
         let cap = config.batch_capacity;
-        let n = config.norm;
         Ok(Dqn {
             q_target: q.clone(),
             adam: Adam::new(q.n_params(), config.lr),
-            obs_norm: Normalizer::new(
-                config.observation_dim,
-                n.norm_eps,
-                n.norm_clip,
-                n.clip_raw,
-                n.enabled,
-            ),
-            goal_norm: Normalizer::new(
-                config.goal_dim,
-                n.norm_eps,
-                n.norm_clip,
-                n.clip_raw,
-                n.enabled,
-            ),
+            obs_norm: Normalizer::from_settings(config.observation_dim, &config.norm),
+            goal_norm: Normalizer::from_settings(config.goal_dim, &config.norm),
             x: vec![0.0; cap * input],
             x_next: vec![0.0; cap * input],
             cache: q.cache(cap),

@@ -48,6 +48,17 @@ impl Normalizer {
         }
     }
 
+    /// A normaliser of `size` features with a learner's settings.
+    pub fn from_settings(size: usize, settings: &crate::NormSettings) -> Self {
+        Normalizer::new(
+            size,
+            settings.norm_eps,
+            settings.norm_clip,
+            settings.clip_raw,
+            settings.enabled,
+        )
+    }
+
     pub fn size(&self) -> usize {
         self.size
     }
