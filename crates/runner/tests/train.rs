@@ -227,3 +227,32 @@ fn shipped_configs_are_valid() {
     }
     assert!(checked >= 10, "only {checked} configs found");
 }
+
+/// A loss that turns non-finite stops training with a message naming the last good
+/// checkpoint, which stays loadable (here: an absurd learning rate blows the networks up as
+/// soon as updates start, in epoch 1).
+#[test]
+fn non_finite_loss_stops_training_and_keeps_the_last_good_checkpoint() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = PENDULUM_TINY
+        .replace(
+            "polyak = 0.99",
+            "polyak = 0.99\nactor_lr = 1e30\ncritic_lr = 1e30",
+        )
+        // Epoch 0 collects 2 cycles × 2 envs × 200 steps = 800 steps: no update before epoch 1.
+        .replace("warmup_steps = 200", "warmup_steps = 801");
+    let mut c = config(&text);
+    c.training.n_epochs = 3;
+    let run = dir.path().join("run");
+    let err = train(&c, &run, &RunOptions::default())
+        .err()
+        .expect("training must stop");
+    let message = err.to_string();
+    assert!(
+        message.contains("not finite") && message.contains("latest.safetensors"),
+        "{message}"
+    );
+    assert!(message.contains("epoch 1"), "{message}");
+    let kept = checkpoint::load(&run.join("latest.safetensors")).unwrap();
+    assert_eq!(kept.meta.epoch, 0);
+}
