@@ -86,8 +86,16 @@ enum Command {
     Inspect { file: PathBuf },
     /// Score a checkpoint over seeded deterministic episodes.
     Eval {
+        /// Checkpoint to score.
+        #[arg(
+            long,
+            required_unless_present = "scripted",
+            conflicts_with = "scripted"
+        )]
+        checkpoint: Option<PathBuf>,
+        /// Score the scripted demonstrator of this arm task instead (`pick_place`, …).
         #[arg(long)]
-        checkpoint: PathBuf,
+        scripted: Option<String>,
         #[arg(long, default_value_t = 100)]
         episodes: usize,
         #[arg(long, default_value_t = 0)]
@@ -272,11 +280,42 @@ fn run(cli: Cli) -> Result<()> {
             println!("{}", herd_demos::inspect_command(&file)?);
         }
         Command::Eval {
-            checkpoint,
+            checkpoint: None,
+            scripted: Some(task),
             episodes,
             seed,
             json,
         } => {
+            let config = herd_sim::ArmEnvConfig::for_task(herd_demos::parse_task(&task)?);
+            let generated =
+                herd_demos::generate(&config, episodes, seed, &Default::default(), 2, None)?;
+            let r = &generated.report;
+            if json {
+                let line = serde_json::json!({
+                    "policy": "scripted",
+                    "task": task,
+                    "success_rate": r.success_rate,
+                    "mean_return": r.mean_return,
+                    "episodes": r.episodes,
+                    "env_steps": (r.mean_length * r.episodes as f64).round() as u64,
+                    "seed": seed,
+                });
+                println!("{line}");
+            } else {
+                println!(
+                    "scripted {task}: success {:.3}, mean return {:.2} over {} episodes (seed {seed})",
+                    r.success_rate, r.mean_return, r.episodes
+                );
+            }
+        }
+        Command::Eval {
+            checkpoint,
+            episodes,
+            seed,
+            json,
+            ..
+        } => {
+            let checkpoint = checkpoint.expect("clap requires --checkpoint without --scripted");
             let summary = herd_runner::eval::evaluate(&checkpoint, episodes, seed)?;
             if json {
                 println!("{}", serde_json::to_string(&summary)?);
