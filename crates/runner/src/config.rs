@@ -49,6 +49,44 @@ pub struct DemoSettings {
     /// Zuo et al.'s supervised margin loss on the critic; absent = none.
     #[serde(default)]
     pub supervised_critic: Option<SupervisedCriticSettings>,
+    /// Zuo et al.'s integrated replay (`D_replay`, `D_demo`, `D_good` / `D_best` mixed in
+    /// fixed proportions) in place of the plain replay + N_D demo rows; absent = none.
+    #[serde(default)]
+    pub integrated_replay: Option<IntegratedReplaySettings>,
+}
+
+/// Zuo et al.'s integrated replay: each batch takes `replay`, `demo` and `good` fractions of
+/// its rows from the three buffers (`D_best`, the best transition of each episode, stands in
+/// for `D_good` until `D_good` holds more).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IntegratedReplaySettings {
+    /// Fraction of rows from all self-generated transitions [0.7].
+    #[serde(default = "default_mix_replay")]
+    pub replay: f32,
+    /// Fraction of rows from the demos [0.2].
+    #[serde(default = "default_mix_demo")]
+    pub demo: f32,
+    /// Fraction of rows from the good (or best) transitions [0.1].
+    #[serde(default = "default_mix_good")]
+    pub good: f32,
+    /// A transition is good when its reward is above this (task units; −0.5 separates the
+    /// sparse tasks' 0 from −1) [−0.5].
+    #[serde(default = "default_r_th")]
+    pub reward_threshold: f32,
+}
+
+fn default_mix_replay() -> f32 {
+    0.7
+}
+fn default_mix_demo() -> f32 {
+    0.2
+}
+fn default_mix_good() -> f32 {
+    0.1
+}
+fn default_r_th() -> f32 {
+    -0.5
 }
 
 /// Nair et al.'s actor loss weights.

@@ -6,7 +6,9 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use herd_buffers::{GoalStrategy, HerConfig, ReplayBuffer};
+use herd_buffers::{
+    GoalStrategy, HerConfig, IntegratedConfig, IntegratedReplay, MixProportions, ReplayBuffer,
+};
 use herd_core::{Batch, Episode, GoalReward};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rand::SeedableRng;
@@ -228,6 +230,39 @@ fn train_in_pool(
         .map(|(s, _)| s.demo_batch_size.unwrap_or(t.batch_size / 8))
         .unwrap_or(0);
     let mut batch: Batch = buffer.new_batch(t.batch_size);
+    // Zuo et al.'s integrated replay replaces the plain replay + demo rows when configured.
+    let mut integrated = match demos
+        .as_ref()
+        .and_then(|(s, d)| s.integrated_replay.map(|i| (i, d)))
+    {
+        Some((settings, d)) => {
+            let bad = |e: herd_buffers::BufferError| RunError::Config {
+                file: PathBuf::from("[demos.integrated_replay]"),
+                message: e.to_string(),
+            };
+            let mix =
+                MixProportions::new(settings.replay, settings.demo, settings.good).map_err(bad)?;
+            let demo_transitions: usize = d.episodes.iter().map(Episode::len).sum();
+            let sizes = IntegratedConfig {
+                replay_capacity: t.buffer_size,
+                demo_capacity: demo_transitions.max(1),
+                good_capacity: (t.buffer_size / 10).max(1),
+                best_capacity: (t.buffer_size / 10).max(1),
+                reward_threshold: settings.reward_threshold,
+            };
+            let mut replay = IntegratedReplay::new(
+                sizes,
+                spec.observation_dim,
+                spec.goal_dim,
+                spec.action.slice_len(),
+            )?;
+            for e in &d.episodes {
+                replay.store_demo_episode(e.clone())?;
+            }
+            Some((replay, mix))
+        }
+        None => None,
+    };
 
     let bar = ProgressBar::with_draw_target(
         Some((t.n_epochs * t.n_cycles) as u64),
@@ -275,11 +310,17 @@ fn train_in_pool(
                 }
                 update_normalizer(&mut agent, &round.episodes, &her, reward_ref, &mut rng)?;
                 for e in round.episodes {
-                    buffer.store_episode(e)?;
+                    match &mut integrated {
+                        Some((replay, _)) => replay.store_episode(e)?,
+                        None => buffer.store_episode(e)?,
+                    }
                 }
             }
-            let ready = buffer.len_transitions() >= t.batch_size
-                && env_steps >= config.exploration.warmup_steps;
+            let own = match &integrated {
+                Some((replay, _)) => replay.replay().len_transitions(),
+                None => buffer.len_transitions(),
+            };
+            let ready = own >= t.batch_size && env_steps >= config.exploration.warmup_steps;
             if ready {
                 // Zuo et al.: the supervised critic loss is active for the first xi episodes.
                 let supervised = demos
@@ -288,20 +329,32 @@ fn train_in_pool(
                     .is_some_and(|z| episodes_done < z.xi_episodes);
                 for _ in 0..t.n_batches {
                     batch.clear();
-                    // N − N_D rows from the agent's own replay, N_D from the demos (Nair et al.);
-                    // HER relabelling applies to both.
-                    buffer.sample(
-                        &mut rng,
-                        t.batch_size - demo_rows,
-                        &her,
-                        reward_ref,
-                        false,
-                        &mut batch,
-                    )?;
-                    if let Some((_, d)) = &demos {
-                        if demo_rows > 0 {
-                            d.buffer
-                                .sample(&mut rng, demo_rows, &her, reward_ref, true, &mut batch)?;
+                    if let Some((replay, mix)) = &integrated {
+                        replay.sample_mixed(
+                            &mut rng,
+                            t.batch_size,
+                            mix,
+                            &her,
+                            reward_ref,
+                            &mut batch,
+                        )?;
+                    } else {
+                        // N − N_D rows from the agent's own replay, N_D from the demos (Nair et al.);
+                        // HER relabelling applies to both.
+                        buffer.sample(
+                            &mut rng,
+                            t.batch_size - demo_rows,
+                            &her,
+                            reward_ref,
+                            false,
+                            &mut batch,
+                        )?;
+                        if let Some((_, d)) = &demos {
+                            if demo_rows > 0 {
+                                d.buffer.sample(
+                                    &mut rng, demo_rows, &her, reward_ref, true, &mut batch,
+                                )?;
+                            }
                         }
                     }
                     let stats =

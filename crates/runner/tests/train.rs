@@ -256,3 +256,68 @@ fn non_finite_loss_stops_training_and_keeps_the_last_good_checkpoint() {
     let kept = checkpoint::load(&run.join("latest.safetensors")).unwrap();
     assert_eq!(kept.meta.epoch, 0);
 }
+
+/// Writes `n` random-action Pendulum episodes as a demo file for `task`.
+fn pendulum_demo_file(path: &Path, task: &str, n: usize) {
+    use herd_core::{Env, Episode};
+    let mut env = herd_envs::Pendulum::new(11);
+    let mut writer =
+        herd_record::DemoWriter::create(path, &herd_record::DemoMeta::new(task, 3, 0, 1)).unwrap();
+    for i in 0..n {
+        let first = env.reset(Some(i as u64));
+        let mut episode = Episode::start(env.spec(), &first).unwrap();
+        let mut done = false;
+        let mut t = 0;
+        while !done {
+            let action = [((t * 7 + i) % 5) as f32 - 2.0];
+            let step = env.step(&action);
+            episode.push(&[], &action, &step).unwrap();
+            done = step.done();
+            t += 1;
+        }
+        writer
+            .write_episode(&episode, Some(i as u64), None)
+            .unwrap();
+    }
+    writer.finish().unwrap();
+}
+
+/// Demos in a run: mixed into the batches by Zuo's integrated replay with BC on (the BC loss
+/// is logged only when batches hold demo rows), and a file made for another task refused
+/// before training, naming the file.
+#[test]
+fn demos_feed_batches_and_files_for_other_tasks_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let demos = dir.path().join("pendulum.mcap");
+    pendulum_demo_file(&demos, "pendulum", 3);
+    let with_demos = format!(
+        "{PENDULUM_TINY}\n[demos]\nfile = {demos:?}\n[demos.behaviour_cloning]\n[demos.integrated_replay]\nreward_threshold = -1.0\n"
+    );
+    let c = config(&with_demos);
+    let run = dir.path().join("run");
+    train(&c, &run, &RunOptions::default()).unwrap();
+    let text = std::fs::read_to_string(run.join("progress.csv")).unwrap();
+    let table = herd_runner::log::ProgressTable::parse(&text).unwrap();
+    let bc = table.column("bc_loss").unwrap();
+    assert!(
+        bc.iter().all(|v| v.is_finite() && *v >= 0.0),
+        "bc_loss {bc:?}"
+    );
+
+    let other = dir.path().join("other.mcap");
+    pendulum_demo_file(&other, "bit_flip", 1);
+    let refused = config(&with_demos.replace(&format!("{demos:?}"), &format!("{other:?}")));
+    let err = train(
+        &refused,
+        &dir.path().join("refused"),
+        &RunOptions::default(),
+    )
+    .err()
+    .expect("refused")
+    .to_string();
+    assert!(err.contains("other.mcap") && err.contains("task"), "{err}");
+    assert!(
+        !dir.path().join("refused/progress.csv").exists(),
+        "training must not start"
+    );
+}
