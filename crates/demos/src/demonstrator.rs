@@ -122,7 +122,9 @@ impl Policy for ScriptedDemonstrator {
             return;
         }
         let goal: Vec<f64> = obs.desired_goal.iter().map(|&v| v as f64).collect();
-        let command = self.script.step(&self.params, &view, &goal, &self.jitter);
+        let command = self
+            .script
+            .step(&self.params, &view, &goal, &self.jitter, self.step);
         self.command_to_action(command, &view, action);
 
         if self.script.carrying() {

@@ -34,15 +34,17 @@
 //!
 //! Measured (release, `cargo run --release -p herd-demos --example measure -- 1000 2`, seed 0,
 //! 1,000 episodes per task): Reach 100 %, Push 96.4 %, PickAndPlace 99.9 %, Stack-2 99.7 %,
-//! Slide 65.6 %; 100 PickAndPlace demos with scenes generate and write in about 3 s on 2
+//! Slide 71.5 %; 100 PickAndPlace demos with scenes generate and write in about 3 s on 2
 //! threads (`--example gen_demos -- pick_place 100 <file>`).
 //!
 //! Limitations: Cartesian action mode only (no joint-mode demonstrator); the script knows the
 //! table height, object size and finger footprint from the environment config, not from the
 //! observation. Slide is below the 80 % bar: the puck leaves the fingers faster than
 //! the hand moves, by a ratio that differs between an impact and a steady push (the script
-//! assumes a fixed `ScriptParams::slide_kick`), and far goals leave little time in 50 steps;
-//! most failures stop short of the goal. Stack is measured for 2 blocks only.
+//! assumes a fixed `ScriptParams::slide_kick`), and the hand cannot move faster than about
+//! 0.75 m/s (less near the tool box's far edge), so a puck pushed in contact cannot reach the
+//! far goals; most failures stop short of the goal. (A run-up strike reaches them but scatters
+//! the puck sideways and in length: tried, worse.) Stack is measured for 2 blocks only.
 
 mod command;
 mod demonstrator;

@@ -23,7 +23,8 @@ pub struct ScriptParams {
     /// averaged as rapier does), used to choose Slide's strike speed.
     pub slide_deceleration: f64,
     /// Ratio of the speed a pushed puck leaves the fingers with to the hand's speed (the
-    /// contact pushes it out ahead). Default 1.45, tuned on herd-sim's Slide.
+    /// contact pushes it out ahead). Default 1.65, tuned on herd-sim's Slide (with the
+    /// time-aware strike speed of the script).
     pub slide_kick: f64,
     /// Half extents (x, y) of the closed finger pair's footprint in the tool frame, m (the
     /// corner Slide strikes with). Default (0.011, 0.016), the two 22 × 16 mm finger boxes of
@@ -57,7 +58,7 @@ impl ScriptParams {
             episode_steps: config.episode_steps(),
             gain: 6.0,
             slide_deceleration: friction * config.physics.gravity.abs(),
-            slide_kick: 1.45,
+            slide_kick: 1.65,
             pusher_half_extents: [0.011, 0.016],
             workspace_min: config.control.workspace_min,
             workspace_max: config.control.workspace_max,

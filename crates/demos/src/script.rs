@@ -74,6 +74,7 @@ impl Script {
         view: &ObsView,
         goal: &[f64],
         jitter: &Jitter,
+        step: usize,
     ) -> Command {
         let g = view.gripper();
         match self {
@@ -87,9 +88,14 @@ impl Script {
             Script::Push(phase) => {
                 push_step(phase, p, view, add(goal3(goal, 0), jitter.place), jitter)
             }
-            Script::Slide(phase) => {
-                slide_step(phase, p, view, add(goal3(goal, 0), jitter.place), jitter)
-            }
+            Script::Slide(phase) => slide_step(
+                phase,
+                p,
+                view,
+                add(goal3(goal, 0), jitter.place),
+                jitter,
+                step,
+            ),
             Script::Pick(picker) => {
                 let dest = add(goal3(goal, 0), jitter.place);
                 let carry_z = p.table_height + p.object_half_height + 0.03;
@@ -333,9 +339,9 @@ pub(crate) enum SlidePhase {
     /// Creep forward until the fingers touch the puck (no kick: a hand arriving fast throws
     /// the puck off at more than its own speed).
     Touch,
-    /// Push the puck in contact with rising speed (at most the speed `v` that makes it stop
-    /// at the goal, `v² = 2 a d`) until it moves that fast. `speed` is the commanded hand
-    /// speed in action units.
+    /// Push the puck in contact with rising speed (at most the speed `v` that brings it to
+    /// the goal by the episode's end, see [`release_speed`]) until it moves that fast.
+    /// `speed` is the commanded hand speed in action units.
     Strike { speed: f64 },
     /// Brake the hand (the puck slides off) for a few steps.
     Brake { steps: u32 },
@@ -352,12 +358,28 @@ fn leading_corner(p: &ScriptParams, u: [f64; 3]) -> [f64; 3] {
     [wx * sign(u[0]), wy * sign(u[1]), 0.0]
 }
 
+/// Speed (m/s) the puck needs now to be at the goal, `remaining` m away, when the episode
+/// ends (success is judged on the last step, so it need not have stopped): the speed that
+/// stops it at the goal (`v² = 2 a d`) when it has time to stop, else `d / τ + a τ / 2`, which
+/// brings it there still sliding at the end of the `τ` seconds left.
+fn release_speed(p: &ScriptParams, remaining: f64, step: usize) -> f64 {
+    let a = p.slide_deceleration;
+    let stopping = (2.0 * a * remaining).sqrt();
+    let left = p.episode_steps.saturating_sub(step + 1).max(1) as f64 * p.step_duration;
+    if stopping <= a * left {
+        stopping
+    } else {
+        remaining / left + 0.5 * a * left
+    }
+}
+
 fn slide_step(
     phase: &mut SlidePhase,
     p: &ScriptParams,
     view: &ObsView,
     dest: [f64; 3],
     jitter: &Jitter,
+    step: usize,
 ) -> Command {
     let g = view.gripper();
     let o = view.object(0);
@@ -383,7 +405,7 @@ fn slide_step(
     let lateral = [e[0] - along * u[0], e[1] - along * u[1], 0.0];
     let dt = p.step_duration;
     let puck_speed = dot_xy(view.object_velocity(0), u) / dt;
-    let needed = (2.0 * p.slide_deceleration * remaining).sqrt();
+    let needed = release_speed(p, remaining, step);
     let units_per_speed = dt / p.action_scale;
     let steer = |speed: f64| Command {
         motion: Motion::Velocity([
@@ -424,7 +446,7 @@ fn slide_step(
                     continue;
                 }
                 if along > -(r + 0.004) || puck_speed > 0.02 {
-                    *phase = SlidePhase::Strike { speed: 0.1 };
+                    *phase = SlidePhase::Strike { speed: 0.12 };
                     continue;
                 }
                 return steer(0.12);
