@@ -348,25 +348,11 @@ impl ReplayBuffer {
     }
 
     fn check_batch(&self, out: &Batch) -> Result<(), BufferError> {
-        for (what, expected, found) in [
-            (
-                "batch.observation_dim",
-                self.observation_dim,
-                out.observation_dim,
-            ),
-            ("batch.goal_dim", self.goal_dim, out.goal_dim),
-            ("batch.action_dim", self.action_dim, out.action_dim),
-        ] {
-            if expected != found {
-                return Err(BufferError::Dimension {
-                    buffer: self.name,
-                    what,
-                    expected,
-                    found,
-                });
-            }
-        }
-        Ok(())
+        check_batch_dims(
+            self.name,
+            [self.observation_dim, self.goal_dim, self.action_dim],
+            out,
+        )
     }
 
     /// Capacity of the internal next-achieved-goal scratch, in values (for allocation tests).
@@ -416,4 +402,29 @@ pub fn demo_buffer_from(episodes: Vec<Episode>) -> Result<ReplayBuffer, BufferEr
         buffer.store_episode(episode)?;
     }
     Ok(buffer)
+}
+
+/// Checks that `out` has the dimensions `[observation, goal, action]` of the buffer `name`.
+pub(crate) fn check_batch_dims(
+    name: &'static str,
+    dims: [usize; 3],
+    out: &Batch,
+) -> Result<(), BufferError> {
+    let found = [out.observation_dim, out.goal_dim, out.action_dim];
+    let what = [
+        "batch.observation_dim",
+        "batch.goal_dim",
+        "batch.action_dim",
+    ];
+    for k in 0..3 {
+        if dims[k] != found[k] {
+            return Err(BufferError::Dimension {
+                buffer: name,
+                what: what[k],
+                expected: dims[k],
+                found: found[k],
+            });
+        }
+    }
+    Ok(())
 }

@@ -109,24 +109,11 @@ impl TransitionRing {
         is_demo: bool,
         out: &mut Batch,
     ) -> Result<(), BufferError> {
-        for (what, expected, found) in [
-            (
-                "batch.observation_dim",
-                self.observation_dim,
-                out.observation_dim,
-            ),
-            ("batch.goal_dim", self.goal_dim, out.goal_dim),
-            ("batch.action_dim", self.action_dim, out.action_dim),
-        ] {
-            if expected != found {
-                return Err(BufferError::Dimension {
-                    buffer: self.name,
-                    what,
-                    expected,
-                    found,
-                });
-            }
-        }
+        crate::replay::check_batch_dims(
+            self.name,
+            [self.observation_dim, self.goal_dim, self.action_dim],
+            out,
+        )?;
         if rows == 0 {
             return Ok(());
         }

@@ -66,6 +66,10 @@ pub struct Dqn {
     d_out: Vec<f32>,
     grad: Vec<f32>,
     best_next: Vec<usize>,
+    /// Buffers of [`Dqn::act`].
+    act_x: Vec<f32>,
+    act_cache: MlpCache,
+    act_best: Vec<usize>,
     updates: u64,
     par: Par,
 }
@@ -104,6 +108,9 @@ impl Dqn {
             d_out: vec![0.0; cap * config.n_actions],
             grad: vec![0.0; q.n_params()],
             best_next: vec![0; cap],
+            act_x: Vec::new(),
+            act_cache: q.cache(1),
+            act_best: Vec::new(),
             updates: 0,
             par: if config.threads > 1 {
                 Par::rayon(config.threads)
@@ -251,15 +258,21 @@ impl Dqn {
     ) {
         let input = self.config.observation_dim + self.config.goal_dim;
         let n_act = self.config.n_actions;
-        let mut x = vec![0.0; rows * input];
+        // Rollouts call this every environment step: reuse the buffers, growing them only
+        // for a larger batch of environments.
+        if rows > self.act_cache.capacity() {
+            self.act_cache = self.q.cache(rows);
+        }
+        self.act_x.resize(rows * input, 0.0);
+        self.act_best.resize(rows, 0);
+        let x = &mut self.act_x[..rows * input];
         self.obs_norm
-            .normalize_into_columns(observations, rows, &mut x, 0);
+            .normalize_into_columns(observations, rows, x, 0);
         self.goal_norm
-            .normalize_into_columns(goals, rows, &mut x, self.config.observation_dim);
-        let mut cache = self.q.cache(rows);
-        let q = self.q.forward(&x, rows, &mut cache, Par::Seq);
-        let mut best = vec![0usize; rows];
-        argmax_rows(q, rows, n_act, &mut best);
+            .normalize_into_columns(goals, rows, x, self.config.observation_dim);
+        let q = self.q.forward(x, rows, &mut self.act_cache, Par::Seq);
+        let best = &mut self.act_best[..rows];
+        argmax_rows(q, rows, n_act, best);
         for r in 0..rows {
             actions[r] = best[r] as f32;
         }

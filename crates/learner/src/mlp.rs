@@ -49,6 +49,13 @@ pub struct InputGrad<'a> {
     pub out: &'a mut [f32],
 }
 
+impl MlpCache {
+    /// Rows the cache can hold.
+    pub fn capacity(&self) -> usize {
+        self.capacity
+    }
+}
+
 impl Mlp {
     /// A network with layer widths `sizes` (`[inputs, hidden…, outputs]`), Xavier-uniform
     /// weights (`U(±sqrt(6 / (fan_in + fan_out)))`, the initialiser of the reference) and zero
