@@ -50,13 +50,18 @@ enum Command {
         /// Override `training.n_epochs`.
         #[arg(long)]
         epochs: Option<usize>,
+        /// Override `training.threads` (results are reproducible per thread count; use 1 per
+        /// job when running two jobs side by side on two cores).
+        #[arg(long)]
+        threads: Option<usize>,
         /// Print one JSON summary line at the end.
         #[arg(long)]
         json: bool,
     },
     /// Generate scripted demonstrations into an MCAP file.
     GenDemos {
-        /// `reach`, `push`, `slide`, `pick_place` or `stack`.
+        /// `reach`, `push`, `slide`, `pick_place`, `stack`, or `driving` (the driving
+        /// track's hand-coded driver, for Zuo et al.'s experiment).
         #[arg(long)]
         task: String,
         #[arg(long, default_value_t = 100)]
@@ -79,6 +84,9 @@ enum Command {
         /// Keep only successful episodes.
         #[arg(long)]
         only_successful: bool,
+        /// Episode length of `--task driving` (the env's `max_steps`).
+        #[arg(long, default_value_t = 1000)]
+        driving_steps: usize,
         #[arg(long)]
         json: bool,
     },
@@ -100,6 +108,10 @@ enum Command {
         episodes: usize,
         #[arg(long, default_value_t = 0)]
         seed: u64,
+        /// Also write the episodes to this MCAP file (with the arm's scene channel for
+        /// Foxglove; `cargo xtask inspect` reads it).
+        #[arg(long, conflicts_with = "scripted")]
+        record: Option<PathBuf>,
         #[arg(long)]
         json: bool,
     },
@@ -179,6 +191,7 @@ fn run(cli: Cli) -> Result<()> {
             run_dir,
             init_from,
             epochs,
+            threads,
             json,
         } => {
             let default_job = config.is_none();
@@ -189,6 +202,10 @@ fn run(cli: Cli) -> Result<()> {
             }
             if let Some(epochs) = epochs {
                 cfg.training.n_epochs = epochs;
+            }
+            if let Some(threads) = threads {
+                anyhow::ensure!(threads > 0, "--threads must be positive");
+                cfg.training.threads = threads;
             }
             if default_job {
                 ensure_default_demos(&cfg, json)?;
@@ -247,6 +264,7 @@ fn run(cli: Cli) -> Result<()> {
             waypoint_jitter,
             poor_fraction,
             only_successful,
+            driving_steps,
             json,
         } => {
             let options = herd_demos::DemoOptions {
@@ -259,8 +277,21 @@ fn run(cli: Cli) -> Result<()> {
             if let Some(parent) = out.parent() {
                 std::fs::create_dir_all(parent)?;
             }
-            let summary =
-                herd_demos::gen_demos_command(&task, n, &out, seed, threads, options, !json)?;
+            let summary = if task == "driving" {
+                anyhow::ensure!(
+                    action_noise == 0.0 && waypoint_jitter == 0.0 && poor_fraction == 0.0,
+                    "--action-noise, --waypoint-jitter and --poor-fraction apply to the arm tasks only"
+                );
+                herd_runner::record::gen_driving_demos(
+                    n,
+                    driving_steps,
+                    &out,
+                    seed,
+                    only_successful,
+                )?
+            } else {
+                herd_demos::gen_demos_command(&task, n, &out, seed, threads, options, !json)?
+            };
             if json {
                 println!("{}", serde_json::to_string(&summary)?);
             } else {
@@ -285,6 +316,7 @@ fn run(cli: Cli) -> Result<()> {
             episodes,
             seed,
             json,
+            ..
         } => {
             let config = herd_sim::ArmEnvConfig::for_task(herd_demos::parse_task(&task)?);
             let generated =
@@ -312,11 +344,26 @@ fn run(cli: Cli) -> Result<()> {
             checkpoint,
             episodes,
             seed,
+            record,
             json,
             ..
         } => {
             let checkpoint = checkpoint.expect("clap requires --checkpoint without --scripted");
-            let summary = herd_runner::eval::evaluate(&checkpoint, episodes, seed)?;
+            let summary = herd_runner::eval::evaluate_and_record(
+                &checkpoint,
+                episodes,
+                seed,
+                record.as_deref(),
+            )?;
+            if let Some(path) = &record
+                && !json
+            {
+                println!(
+                    "recorded {} episodes to {}",
+                    summary.episodes,
+                    path.display()
+                );
+            }
             if json {
                 println!("{}", serde_json::to_string(&summary)?);
             } else {
