@@ -3,6 +3,7 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use herd_record::EpisodeKind;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
@@ -10,7 +11,8 @@ use serde::Serialize;
 use crate::RunError;
 use crate::agent::Agent;
 use crate::checkpoint;
-use crate::rollout::ActionMode;
+use crate::record::{episode_seed, recording_meta, write_episodes};
+use crate::rollout::{ActionMode, Start};
 use crate::train::build_rollouts;
 
 /// The one-line summary of an evaluation (`--json`).
@@ -26,12 +28,24 @@ pub struct EvalSummary {
     pub run_dir: PathBuf,
 }
 
-/// Runs `episodes` deterministic episodes of the checkpoint's policy; environment `i` of the
-/// evaluation is seeded with `seed + 1e6 · i`.
+/// Runs `episodes` deterministic episodes of the checkpoint's policy; episode `k` starts from
+/// a reset with [`episode_seed`]`(seed, k)` = `seed + 1e6 · k`.
 pub fn evaluate(
     checkpoint_path: &Path,
     episodes: usize,
     seed: u64,
+) -> Result<EvalSummary, RunError> {
+    evaluate_and_record(checkpoint_path, episodes, seed, None)
+}
+
+/// [`evaluate`], and with `record` also writes the episodes to that MCAP file (herd-record's
+/// format, kind `recording`, with the scene channel for the arm), openable in Foxglove and
+/// readable by `cargo xtask inspect`.
+pub fn evaluate_and_record(
+    checkpoint_path: &Path,
+    episodes: usize,
+    seed: u64,
+    record: Option<&Path>,
 ) -> Result<EvalSummary, RunError> {
     let start = Instant::now();
     let ckpt = checkpoint::load(checkpoint_path)?;
@@ -48,14 +62,27 @@ pub fn evaluate(
         })?;
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let (mut success, mut ret, mut steps, mut done) = (0.0f64, 0.0f64, 0u64, 0usize);
+    let mut kept = Vec::new();
     while done < episodes {
-        let round = rollouts.round(&mut agent, ActionMode::Deterministic, &mut rng)?;
-        for e in round.episodes.iter().take(episodes - done) {
+        let starts: Vec<Start> = (0..n_envs)
+            .map(|i| Start::Seeded(episode_seed(seed, done + i)))
+            .collect();
+        let round =
+            rollouts.round_from(&mut agent, ActionMode::Deterministic, &mut rng, &starts)?;
+        for e in round.episodes.into_iter().take(episodes - done) {
             success += e.success() as u8 as f64;
             ret += e.episode_return() as f64;
             steps += e.len() as u64;
             done += 1;
+            if record.is_some() {
+                kept.push(e);
+            }
         }
+    }
+    if let Some(path) = record {
+        let meta = recording_meta(&config.env, &spec, EpisodeKind::Recording, seed)?;
+        let seeds: Vec<u64> = (0..kept.len()).map(|k| episode_seed(seed, k)).collect();
+        write_episodes(path, &config.env, &meta, &kept, &seeds)?;
     }
     Ok(EvalSummary {
         success_rate: success / episodes.max(1) as f64,

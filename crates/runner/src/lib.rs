@@ -9,12 +9,15 @@
 //!   run directory: `config.toml`, `progress.csv` ([`log`]), `learning_curve.png`
 //!   ([`plot`]), `latest` / `best` / `epoch_NNNN` checkpoints ([`checkpoint`], safetensors,
 //!   written atomically).
-//! * [`eval::evaluate`] — scores a checkpoint over seeded episodes.
+//! * [`eval::evaluate`] — scores a checkpoint over seeded episodes;
+//!   [`eval::evaluate_and_record`] also writes them to MCAP ([`record`], with the arm's scene
+//!   channel for Foxglove). [`record::policy_episodes`] makes demo files from any policy
+//!   (the driving track's hand-coded driver).
 //! * [`agent::Agent`] — DDPG/TD3 or DQN behind one interface, with [`agent::Explorer`]
 //!   (Gaussian or OU noise plus random actions, ε-greedy).
 //! * [`rollout::Rollouts`] — lockstep collection from several environments.
 //!
-//! It may depend on every library crate of herd; nothing depends on it but xtask and the
+//! It may depend on every library crate of herd (herd-demos for the arm's scene drawing); nothing depends on it but xtask and the
 //! workspace tests. Limitations: one process (no MPI-style workers).
 
 pub mod agent;
@@ -26,6 +29,7 @@ mod error;
 pub mod eval;
 pub mod log;
 pub mod plot;
+pub mod record;
 pub mod rollout;
 pub mod train;
 

@@ -25,6 +25,8 @@ pub enum ActionMode {
 pub enum Start {
     /// A fresh reset.
     Fresh,
+    /// A reset with this seed (evaluation: each episode can be replayed and recorded).
+    Seeded(u64),
     /// The state of a demonstration: reset with the demo's `seed`, replay `actions` (row-major),
     /// then make `goal` the desired goal.
     Demo {
@@ -122,6 +124,10 @@ impl Rollouts {
                     env.reset(Some(rand::Rng::random(rng)))
                 }
                 Start::Fresh => env.reset(None),
+                Start::Seeded(seed) => {
+                    self.reseed[i] = true;
+                    env.reset(Some(*seed))
+                }
                 Start::Demo {
                     seed,
                     actions,

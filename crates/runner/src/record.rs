@@ -1,0 +1,225 @@
+//! Recording episodes as MCAP files in herd-record's format (`docs/demo-format.md`):
+//! `eval --record` for a learned policy, and demo files made by any [`Policy`] on any
+//! environment of a config (the driving track's hand-coded driver gives Zuo et al.'s demos).
+//!
+//! Every recorded episode starts from a seeded reset, so a file can be replayed exactly. For
+//! the arm the episodes are replayed once more in a fresh environment to draw the
+//! `foxglove.SceneUpdate` channel; the replay must reproduce every recorded observation bit
+//! for bit, or the recording is refused (it would show something other than what was scored).
+
+use std::path::Path;
+
+use herd_core::{ActionSpace, EnvSpec, Episode, Policy};
+use herd_record::{DemoMeta, DemoWriter, EpisodeKind, SceneFrame, WriteReport, sha256_file};
+
+use crate::RunError;
+use crate::config::EnvConfig;
+use crate::demos::action_mode_name;
+use crate::envs::{WORKER_SEED_STRIDE, make_env};
+
+/// Reset seed of episode `k` of a recording or an evaluation made with `seed`.
+pub fn episode_seed(seed: u64, k: usize) -> u64 {
+    seed.wrapping_add(WORKER_SEED_STRIDE.wrapping_mul(k as u64))
+}
+
+/// File metadata for episodes of `env` (whose spec is `spec`): task, dimensions, robot file
+/// and hash and action mode for the arm, the simulated step duration.
+pub fn recording_meta(
+    env: &EnvConfig,
+    spec: &EnvSpec,
+    kind: EpisodeKind,
+    seed: u64,
+) -> Result<DemoMeta, RunError> {
+    let mut meta = DemoMeta::new(
+        &spec.name,
+        spec.observation_dim,
+        spec.goal_dim,
+        spec.action.slice_len(),
+    );
+    meta.kind = kind;
+    meta.seed = Some(seed);
+    meta.action_mode = match (action_mode_name(env), &spec.action) {
+        (Some(mode), _) => mode,
+        (None, ActionSpace::Continuous { .. }) => "continuous".into(),
+        (None, ActionSpace::Discrete { .. }) => "discrete".into(),
+    };
+    match env {
+        EnvConfig::Arm(arm) => {
+            meta.robot = arm.robot.urdf.display().to_string();
+            meta.robot_sha256 = sha256_file(&arm.robot.urdf).map_err(|e| RunError::Io {
+                path: arm.robot.urdf.clone(),
+                message: e.to_string(),
+            })?;
+            meta.step_duration_ns = (arm.physics.control_period * 1e9).round() as u64;
+        }
+        EnvConfig::Pendulum => meta.step_duration_ns = 50_000_000,
+        EnvConfig::Driving { .. } => {
+            meta.step_duration_ns = (herd_envs::DrivingConfig::default().dt * 1e9).round() as u64;
+        }
+        EnvConfig::BitFlip { .. } => {}
+    }
+    Ok(meta)
+}
+
+/// Writes `episodes` (episode `k` reset with `seeds[k]` in an environment of `env`) to `path`,
+/// atomically (a temporary file renamed at the end). For the arm each state also gets its
+/// scene, drawn by replaying the episode; a replay that departs from the recording is an error.
+pub fn write_episodes(
+    path: &Path,
+    env: &EnvConfig,
+    meta: &DemoMeta,
+    episodes: &[Episode],
+    seeds: &[u64],
+) -> Result<WriteReport, RunError> {
+    let io = |e: std::io::Error| RunError::Io {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    };
+    let record = |e: herd_record::RecordError| RunError::Io {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    };
+    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent).map_err(io)?;
+    }
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".partial");
+    let tmp = std::path::PathBuf::from(tmp);
+    let mut writer = DemoWriter::create(&tmp, meta).map_err(record)?;
+    for (k, (episode, &seed)) in episodes.iter().zip(seeds).enumerate() {
+        let scenes = match env {
+            EnvConfig::Arm(arm) => Some(replay_scenes(arm, episode, seed, k)?),
+            _ => None,
+        };
+        writer
+            .write_episode(episode, Some(seed), scenes.as_deref())
+            .map_err(record)?;
+    }
+    let report = writer.finish().map_err(record)?;
+    std::fs::rename(&tmp, path).map_err(io)?;
+    Ok(report)
+}
+
+/// The scene of every state of `episode`, replayed from `seed` in a fresh arm.
+fn replay_scenes(
+    arm: &herd_sim::ArmEnvConfig,
+    episode: &Episode,
+    seed: u64,
+    k: usize,
+) -> Result<Vec<SceneFrame>, RunError> {
+    use herd_core::Env;
+    let mut env = herd_sim::ArmEnv::new(arm.clone()).map_err(|e| RunError::Env(e.to_string()))?;
+    let diverged = |t: usize| {
+        RunError::Env(format!(
+            "episode {k} (seed {seed}) does not replay: the observation after {t} steps differs from the recording"
+        ))
+    };
+    let first = env.reset(Some(seed));
+    if first.observation != episode.observation(0) {
+        return Err(diverged(0));
+    }
+    let mut scenes = Vec::with_capacity(episode.len() + 1);
+    scenes.push(herd_demos::scene_frame(&env.scene()));
+    for (t, action) in episode.actions.chunks_exact(episode.action_dim).enumerate() {
+        let step = env.step(action);
+        if step.obs.observation != episode.observation(t + 1) {
+            return Err(diverged(t + 1));
+        }
+        scenes.push(herd_demos::scene_frame(&env.scene()));
+    }
+    Ok(scenes)
+}
+
+/// Runs `n` episodes of `policy` in environments of `env` (episode `k` reset with
+/// [`episode_seed`]`(seed, k)`), keeping only successful ones if asked. Returns the kept
+/// episodes, their seeds and the success rate over all `n`.
+pub fn policy_episodes(
+    env: &EnvConfig,
+    policy: &mut dyn Policy,
+    n: usize,
+    seed: u64,
+    only_successful: bool,
+) -> Result<(Vec<Episode>, Vec<u64>, f64), RunError> {
+    let mut environment = make_env(env, seed)?;
+    let spec = environment.spec().clone();
+    let mut action = vec![0.0f32; spec.action.slice_len()];
+    let (mut episodes, mut seeds, mut successes) = (Vec::new(), Vec::new(), 0usize);
+    for k in 0..n {
+        let reset_seed = episode_seed(seed, k);
+        let mut obs = environment.reset(Some(reset_seed));
+        policy.reset();
+        let mut episode = Episode::start(&spec, &obs).map_err(|e| RunError::Env(e.to_string()))?;
+        loop {
+            policy.act(&obs, &mut action);
+            let step = environment.step(&action);
+            if let Some(i) = step.obs.first_non_finite() {
+                return Err(RunError::Env(format!(
+                    "`{}` step returned a non-finite observation value at index {i} (episode {k})",
+                    spec.name
+                )));
+            }
+            episode
+                .push(&obs.desired_goal, &action, &step)
+                .map_err(|e| RunError::Env(e.to_string()))?;
+            let done = step.done();
+            obs = step.obs;
+            if done {
+                break;
+            }
+        }
+        let success = episode.success();
+        successes += success as usize;
+        if success || !only_successful {
+            episodes.push(episode);
+            seeds.push(reset_seed);
+        }
+    }
+    Ok((episodes, seeds, successes as f64 / n.max(1) as f64))
+}
+
+/// `cargo xtask gen-demos --task driving`: `n` episodes of the driving track's hand-coded
+/// driver ([`herd_envs::HandCodedDriver`], default track, `max_steps` per episode), written as
+/// a demo file for Zuo et al.'s experiment. Deterministic for a seed.
+pub fn gen_driving_demos(
+    n: usize,
+    max_steps: usize,
+    out: &Path,
+    seed: u64,
+    only_successful: bool,
+) -> Result<herd_demos::GenDemosSummary, RunError> {
+    let start = std::time::Instant::now();
+    let env = EnvConfig::Driving { max_steps };
+    let spec = make_env(&env, seed)?.spec().clone();
+    let mut driver = herd_envs::HandCodedDriver::new(&herd_envs::DrivingConfig {
+        max_steps,
+        ..herd_envs::DrivingConfig::default()
+    });
+    let (episodes, seeds, success_rate) =
+        policy_episodes(&env, &mut driver, n, seed, only_successful)?;
+    let mut meta = recording_meta(&env, &spec, EpisodeKind::Demo, seed)?;
+    meta.generator
+        .insert("demonstrator".into(), "hand_coded_driver".into());
+    meta.generator
+        .insert("max_steps".into(), max_steps.to_string());
+    meta.generator
+        .insert("success_rate".into(), success_rate.to_string());
+    let report = write_episodes(out, &env, &meta, &episodes, &seeds)?;
+    let count = episodes.len().max(1) as f64;
+    Ok(herd_demos::GenDemosSummary {
+        task: spec.name.clone(),
+        file: out.to_path_buf(),
+        episodes: episodes.len(),
+        attempted: n,
+        success_rate,
+        mean_length: episodes.iter().map(|e| e.len() as f64).sum::<f64>() / count,
+        mean_return: episodes
+            .iter()
+            .map(|e| e.episode_return() as f64)
+            .sum::<f64>()
+            / count,
+        bytes: report.bytes,
+        seed,
+        threads: 1,
+        wall_s: start.elapsed().as_secs_f64(),
+    })
+}

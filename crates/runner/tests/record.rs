@@ -1,0 +1,148 @@
+//! Recording: `eval --record` writes what it scored (arm episodes with their scenes), and the
+//! driving track's hand-coded driver makes demo files that a Zuo et al. run loads.
+
+use std::path::{Path, PathBuf};
+
+use herd_record::{EpisodeKind, Expect, ReadMode, read_demo_file};
+use herd_runner::config::{EnvConfig, TrainConfig};
+use herd_runner::train::{RunOptions, train};
+
+fn workspace() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// A Reach run of a single tiny epoch, robot resolved against the workspace root.
+fn reach_tiny() -> TrainConfig {
+    let urdf = workspace().join("configs/robots/panda.urdf");
+    let text = format!(
+        r#"
+[env]
+kind = "arm"
+task = "reach"
+robot = {{ urdf = {urdf:?} }}
+[algo]
+kind = "ddpg"
+hidden = [16, 16]
+[her]
+strategy = "future"
+[training]
+n_epochs = 1
+n_cycles = 1
+n_envs = 1
+n_batches = 2
+batch_size = 32
+n_test_rollouts = 1
+seed = 4
+"#
+    );
+    TrainConfig::from_toml(&text, Path::new("reach_tiny.toml")).unwrap()
+}
+
+#[test]
+fn eval_record_writes_the_scored_episodes_with_scenes() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    train(&reach_tiny(), &run, &RunOptions::default()).unwrap();
+    let ckpt = run.join("latest.safetensors");
+    let out = dir.path().join("eval.mcap");
+    let summary = herd_runner::eval::evaluate_and_record(&ckpt, 3, 9, Some(&out)).unwrap();
+    let plain = herd_runner::eval::evaluate(&ckpt, 3, 9).unwrap();
+    assert_eq!(
+        (summary.success_rate, summary.mean_return, summary.env_steps),
+        (plain.success_rate, plain.mean_return, plain.env_steps),
+        "recording must not change what is scored"
+    );
+
+    let file = read_demo_file(&out, &Expect::default(), ReadMode::Strict).unwrap();
+    assert_eq!(file.meta.kind, EpisodeKind::Recording);
+    assert_eq!(file.meta.task, "reach");
+    assert_eq!(file.meta.action_mode, "cartesian");
+    assert_eq!(file.meta.robot_sha256.len(), 64);
+    assert_eq!(file.episodes.len(), 3);
+    let steps: usize = file.episodes.iter().map(|e| e.len()).sum();
+    assert_eq!(steps as u64, summary.env_steps);
+    let mean_return = file
+        .episodes
+        .iter()
+        .map(|e| e.episode_return() as f64)
+        .sum::<f64>()
+        / 3.0;
+    assert!((mean_return - summary.mean_return).abs() < 1e-9);
+    let seeds: Vec<Option<u64>> = (0..3)
+        .map(|k| Some(herd_runner::record::episode_seed(9, k)))
+        .collect();
+    assert_eq!(file.seeds, seeds);
+    for (e, scenes) in file.episodes.iter().zip(&file.scenes) {
+        let scenes = scenes.as_ref().expect("arm recordings carry scenes");
+        assert_eq!(scenes.len(), e.len() + 1);
+        assert!(!scenes[0].entities.is_empty());
+    }
+    assert!(!out.with_extension("mcap.partial").exists());
+}
+
+#[test]
+fn driving_demos_are_deterministic_and_feed_a_zuo_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = dir.path().join("a.mcap");
+    let b = dir.path().join("b.mcap");
+    let summary = herd_runner::record::gen_driving_demos(3, 120, &a, 5, false).unwrap();
+    herd_runner::record::gen_driving_demos(3, 120, &b, 5, false).unwrap();
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    assert_eq!((summary.episodes, summary.attempted), (3, 3));
+    // The driver keeps the car on the track at 40 km/h: every step moves it forward.
+    assert!(summary.mean_length == 120.0, "{summary:?}");
+    assert!(summary.mean_return > 100.0, "{summary:?}");
+
+    let env = EnvConfig::Driving { max_steps: 120 };
+    let spec = herd_runner::make_env(&env, 0).unwrap().spec().clone();
+    let file = read_demo_file(
+        &a,
+        &Expect::from_spec(&spec, "continuous"),
+        ReadMode::Strict,
+    )
+    .unwrap();
+    assert_eq!(file.episodes.len(), 3);
+    assert!(file.scenes.iter().all(Option::is_none));
+
+    let text = format!(
+        r#"
+[env]
+kind = "driving"
+max_steps = 120
+[algo]
+kind = "ddpg"
+hidden = [16, 16]
+[her]
+strategy = "none"
+[exploration]
+noise = "ou"
+[training]
+n_epochs = 1
+n_cycles = 10
+n_envs = 1
+n_batches = 4
+batch_size = 32
+n_test_rollouts = 1
+[demos]
+file = {a:?}
+[demos.supervised_critic]
+xi_episodes = 100
+[demos.integrated_replay]
+reward_threshold = 1.0
+"#
+    );
+    let config = TrainConfig::from_toml(&text, Path::new("driving_zuo.toml")).unwrap();
+    let run = dir.path().join("zuo");
+    train(&config, &run, &RunOptions::default()).unwrap();
+    let table = herd_runner::log::ProgressTable::parse(
+        &std::fs::read_to_string(run.join("progress.csv")).unwrap(),
+    )
+    .unwrap();
+    let supervised = table.column("supervised_loss").unwrap();
+    let updates = table.column("updates").unwrap();
+    assert!(updates[0] > 0.0, "{updates:?}");
+    assert!(
+        supervised[0].is_finite() && supervised[0] >= 0.0,
+        "{supervised:?}"
+    );
+}
