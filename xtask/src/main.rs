@@ -115,10 +115,11 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Overlay learning curves of runs: `--group label=dir1,dir2 …` (mean and min–max band).
+    /// Overlay learning curves of groups of runs (mean line, min–max band): each argument is
+    /// a run directory, a directory of runs (e.g. one per seed) or `label=dir1,dir2,…`.
     Plot {
-        /// `label=run_dir[,run_dir…]`, repeatable; a bare directory is its own group.
-        #[arg(long = "group", required = true)]
+        /// Groups: `runs/pick_place_demos runs/pick_place` or `demos=runs/a/s1,runs/a/s2`.
+        #[arg(required = true)]
         groups: Vec<String>,
         /// Column to plot [test_success].
         #[arg(long, default_value = "test_success")]
@@ -128,6 +129,20 @@ enum Command {
         x: String,
         #[arg(long, default_value = "runs/overlay.png")]
         out: PathBuf,
+    },
+    /// A Markdown table over groups of runs (same arguments as `plot`): the metric at fixed
+    /// epochs (mean ± std, min–max) and, with `--reach`, the first epoch each run reached it.
+    Table {
+        #[arg(required = true)]
+        groups: Vec<String>,
+        #[arg(long, default_value = "test_success")]
+        metric: String,
+        /// Epochs to quote, comma-separated.
+        #[arg(long, value_delimiter = ',', default_value = "5,10,20")]
+        epochs: Vec<usize>,
+        /// Threshold for "first epoch reaching".
+        #[arg(long)]
+        reach: Option<f64>,
     },
     /// Speed figures (not tests).
     Bench {
@@ -181,6 +196,13 @@ fn main() {
         eprintln!("error: {e:#}");
         std::process::exit(1);
     }
+}
+
+fn load_groups(specs: &[String]) -> Result<Vec<herd_runner::summary::RunGroup>> {
+    specs
+        .iter()
+        .map(|g| Ok(herd_runner::summary::RunGroup::load(g)?))
+        .collect()
 }
 
 fn run(cli: Cli) -> Result<()> {
@@ -382,29 +404,27 @@ fn run(cli: Cli) -> Result<()> {
             x,
             out,
         } => {
-            let mut parsed = Vec::new();
-            for g in &groups {
-                let (label, dirs) = match g.split_once('=') {
-                    Some((l, d)) => (l.to_string(), d.to_string()),
-                    None => (g.clone(), g.clone()),
-                };
-                let mut tables = Vec::new();
-                for dir in dirs.split(',') {
-                    let path = PathBuf::from(dir).join("progress.csv");
-                    let text = std::fs::read_to_string(&path)
-                        .with_context(|| format!("reading {}", path.display()))?;
-                    tables.push(
-                        herd_runner::log::ProgressTable::parse(&text)
-                            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?,
-                    );
-                }
-                parsed.push((label, tables));
-            }
+            let parsed = load_groups(&groups)?
+                .into_iter()
+                .map(|g| (g.label, g.runs))
+                .collect::<Vec<_>>();
             if let Some(parent) = out.parent() {
                 std::fs::create_dir_all(parent)?;
             }
             herd_runner::plot::overlay_runs(&parsed, &metric, &x, &out, &metric)?;
             println!("wrote {}", out.display());
+        }
+        Command::Table {
+            groups,
+            metric,
+            epochs,
+            reach,
+        } => {
+            let groups = load_groups(&groups)?;
+            print!(
+                "{}",
+                herd_runner::summary::markdown_table(&groups, &metric, &epochs, reach)?
+            );
         }
         Command::Bench { json, seconds } => bench::run(json, seconds)?,
     }

@@ -16,6 +16,8 @@
 //! * [`agent::Agent`] — DDPG/TD3 or DQN behind one interface, with [`agent::Explorer`]
 //!   (Gaussian or OU noise plus random actions, ε-greedy).
 //! * [`rollout::Rollouts`] — lockstep collection from several environments.
+//! * [`summary`] — groups of runs (a directory of seeds) and the Markdown table of a report:
+//!   the metric at fixed epochs (mean ± std, min–max), first epoch reaching a threshold.
 //!
 //! It may depend on every library crate of herd (herd-demos for the arm's scene drawing); nothing depends on it but xtask and the
 //! workspace tests. Limitations: one process (no MPI-style workers).
@@ -31,6 +33,7 @@ pub mod log;
 pub mod plot;
 pub mod record;
 pub mod rollout;
+pub mod summary;
 pub mod train;
 
 pub use envs::{TEST_SEED_OFFSET, WORKER_SEED_STRIDE, make_env};
