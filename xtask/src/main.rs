@@ -31,9 +31,9 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Train as a config says (configs/*.toml). Without `--config`: the default job (generate
-    /// demos/pick_place_100.mcap if missing, train configs/pick_place_demos.toml, evaluate the
-    /// best checkpoint, write the learning curve).
+    /// Train as a config says (configs/*.toml); a missing demo file the config names is
+    /// generated first (100 demos, seed 0). Without `--config`: the default job (train
+    /// configs/pick_place_demos.toml, evaluate the best checkpoint, write the learning curve).
     Train {
         /// Experiment config [the default job].
         #[arg(long)]
@@ -156,33 +156,58 @@ enum Command {
 
 /// The experiment of the default job.
 const DEFAULT_CONFIG: &str = "configs/pick_place_demos.toml";
-/// Demonstrations of the default job: 100 scripted PickAndPlace episodes, seed 0.
-const DEFAULT_DEMOS: (&str, usize, u64) = ("pick_place", 100, 0);
+/// Demo files that a config names but that do not exist yet are generated: 100 episodes
+/// (or `demos.n_demos`), seed 0, as `cargo xtask gen-demos` would make them.
+const GENERATED_DEMOS_SEED: u64 = 0;
 
-/// Generates the default job's demo file if the config's file is missing.
-fn ensure_default_demos(cfg: &TrainConfig, json: bool) -> Result<()> {
+/// Generates the config's demo file if it is missing (an MCAP file for the arm, from the
+/// scripted demonstrator with the config's own environment settings, or for the driving
+/// track, from its hand-coded driver). Deterministic, so a missing file is as good as a
+/// shipped one.
+fn ensure_demos(cfg: &TrainConfig, json: bool) -> Result<()> {
     let Some(demos) = &cfg.demos else {
         return Ok(());
     };
-    if demos.file.exists() {
+    if demos.file.exists() || demos.file.extension().is_none_or(|e| e != "mcap") {
         return Ok(());
     }
-    let (task, n, seed) = DEFAULT_DEMOS;
+    let n = demos.n_demos.unwrap_or(100);
     if let Some(parent) = demos.file.parent() {
         std::fs::create_dir_all(parent)?;
     }
-    let summary = herd_demos::gen_demos_command(
-        task,
-        n,
-        &demos.file,
-        seed,
-        cfg.training.threads,
-        Default::default(),
-        !json,
-    )?;
     if !json {
         println!(
-            "generated {} ({} demos, scripted success {:.3})",
+            "{} is missing: generating {n} demos (seed {GENERATED_DEMOS_SEED})",
+            demos.file.display()
+        );
+    }
+    let summary = match &cfg.env {
+        herd_runner::config::EnvConfig::Arm(arm) => herd_demos::gen_demos_with_config(
+            arm,
+            n,
+            &demos.file,
+            GENERATED_DEMOS_SEED,
+            cfg.training.threads,
+            Default::default(),
+            !json,
+        )?,
+        herd_runner::config::EnvConfig::Driving { max_steps } => {
+            herd_runner::record::gen_driving_demos(
+                n,
+                *max_steps,
+                &demos.file,
+                GENERATED_DEMOS_SEED,
+                false,
+            )?
+        }
+        _ => anyhow::bail!(
+            "{}: not found (no demonstrator exists for this environment to generate it)",
+            demos.file.display()
+        ),
+    };
+    if !json {
+        println!(
+            "generated {} ({} demos, demonstrator success {:.3})",
             demos.file.display(),
             summary.episodes,
             summary.success_rate
@@ -229,9 +254,7 @@ fn run(cli: Cli) -> Result<()> {
                 anyhow::ensure!(threads > 0, "--threads must be positive");
                 cfg.training.threads = threads;
             }
-            if default_job {
-                ensure_default_demos(&cfg, json)?;
-            }
+            ensure_demos(&cfg, json)?;
             let run_dir = run_dir.unwrap_or_else(|| default_run_dir(&config, cfg.training.seed));
             let summary = herd_runner::train::train(
                 &cfg,
