@@ -419,6 +419,12 @@ fn run(cli: Cli) -> Result<()> {
                     summary.mean_return,
                     summary.episodes
                 );
+                if let Some(d) = &summary.driving {
+                    println!(
+                        "driving: mean track position {:+.2} (std {:.2}), mean speed {:.1} km/h",
+                        d.mean_track_pos, d.std_track_pos, d.mean_speed_kmh
+                    );
+                }
             }
         }
         Command::Plot {

@@ -26,6 +26,47 @@ pub struct EvalSummary {
     pub checkpoint: PathBuf,
     /// Directory of the checkpoint's run.
     pub run_dir: PathBuf,
+    /// On the driving track: where and how fast the policy drives (Zuo et al. report that
+    /// their agent adopts the demonstrator's lane and beats its speed).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub driving: Option<DrivingStyle>,
+}
+
+/// Lane and speed of a driving policy, averaged over every step of the scored episodes.
+#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+pub struct DrivingStyle {
+    /// Mean track position (lateral offset / half width; +0.5 is the left half's middle).
+    pub mean_track_pos: f64,
+    /// Standard deviation of the track position over the steps.
+    pub std_track_pos: f64,
+    /// Mean speed along the car's axis, km/h.
+    pub mean_speed_kmh: f64,
+}
+
+impl DrivingStyle {
+    /// Over every observation (`T + 1` per episode) of `episodes` of the driving track.
+    pub fn of(episodes: &[herd_core::Episode]) -> Option<DrivingStyle> {
+        use herd_envs::driving::{OBS_SPEED_X, OBS_TRACK_POS, SPEED_SCALE};
+        let (mut n, mut pos, mut pos2, mut speed) = (0usize, 0.0f64, 0.0f64, 0.0f64);
+        for e in episodes {
+            for t in 0..=e.len() {
+                let o = e.observation(t);
+                let p = o[OBS_TRACK_POS] as f64;
+                pos += p;
+                pos2 += p * p;
+                speed += o[OBS_SPEED_X] as f64 * SPEED_SCALE * 3.6;
+                n += 1;
+            }
+        }
+        (n > 0).then(|| {
+            let mean = pos / n as f64;
+            DrivingStyle {
+                mean_track_pos: mean,
+                std_track_pos: (pos2 / n as f64 - mean * mean).max(0.0).sqrt(),
+                mean_speed_kmh: speed / n as f64,
+            }
+        })
+    }
 }
 
 /// Runs `episodes` deterministic episodes of the checkpoint's policy; episode `k` starts from
@@ -62,6 +103,8 @@ pub fn evaluate_and_record(
         })?;
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let (mut success, mut ret, mut steps, mut done) = (0.0f64, 0.0f64, 0u64, 0usize);
+    let driving = matches!(config.env, crate::config::EnvConfig::Driving { .. });
+    let keep = record.is_some() || driving;
     let mut kept = Vec::new();
     while done < episodes {
         let starts: Vec<Start> = (0..n_envs)
@@ -74,7 +117,7 @@ pub fn evaluate_and_record(
             ret += e.episode_return() as f64;
             steps += e.len() as u64;
             done += 1;
-            if record.is_some() {
+            if keep {
                 kept.push(e);
             }
         }
@@ -95,5 +138,10 @@ pub fn evaluate_and_record(
             .parent()
             .map(Path::to_path_buf)
             .unwrap_or_default(),
+        driving: if driving {
+            DrivingStyle::of(&kept)
+        } else {
+            None
+        },
     })
 }

@@ -138,6 +138,19 @@ reward_threshold = 1.0
         &std::fs::read_to_string(run.join("progress.csv")).unwrap(),
     )
     .unwrap();
+    // The driver's style, measured the way eval reports it for a learned policy.
+    let style = herd_runner::eval::DrivingStyle::of(&file.episodes).unwrap();
+    assert!(
+        (style.mean_track_pos - 0.5).abs() < 0.15,
+        "the driver keeps to the left half: {style:?}"
+    );
+    assert!(
+        style.mean_speed_kmh > 25.0 && style.mean_speed_kmh < 45.0,
+        "{style:?}"
+    );
+    let best = run.join("latest.safetensors");
+    let scored = herd_runner::eval::evaluate(&best, 1, 0).unwrap();
+    assert!(scored.driving.is_some(), "{scored:?}");
     let supervised = table.column("supervised_loss").unwrap();
     let updates = table.column("updates").unwrap();
     assert!(updates[0] > 0.0, "{updates:?}");
