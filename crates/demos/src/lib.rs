@@ -11,7 +11,9 @@
 //!   Reach — go to the goal; Push — rise, go behind the block on the goal → block line, lower,
 //!   push toward the goal correcting sideways drift, back off; Slide — the same approach,
 //!   then push the puck with rising speed until its speed `v` satisfies `v² / 2a ≥` the
-//!   distance left (`a` the friction deceleration), brake and let it slide;
+//!   distance left (`a` the friction deceleration), brake and let it slide; goals 0.7 m or
+//!   more away instead get one hit from rest at the commanded speed a fitted response
+//!   model says throws the puck there (`ScriptParams::slide_hit_distance`);
 //!   PickAndPlace — above the block, descend, close, lift, carry (compensating the block's
 //!   offset in the hand), hold at the goal, regrasp if it slips; Stack-N — the same per block
 //!   in turn, set down on the tower, release, retreat upward, next block; a later block
@@ -33,18 +35,26 @@
 //! command functions read the clock (`wall_s` of the summary, never written to a file).
 //!
 //! Measured (release, `cargo run --release -p herd-demos --example measure -- 1000 2`, seed 0,
-//! 1,000 episodes per task): Reach 100 %, Push 96.4 %, PickAndPlace 99.9 %, Stack-2 99.7 %,
-//! Slide 71.5 %; 100 PickAndPlace demos with scenes generate and write in about 3 s on 2
+//! 1,000 episodes per task): Reach 100 %, Push 96.4 %, PickAndPlace 100 %, Stack-2 100 %,
+//! Slide 72.7 %; 100 PickAndPlace demos with scenes generate and write in about 3 s on 2
 //! threads (`--example gen_demos -- pick_place 100 <file>`).
 //!
 //! Limitations: Cartesian action mode only (no joint-mode demonstrator); the script knows the
 //! table height, object size and finger footprint from the environment config, not from the
-//! observation. Slide is below the 80 % bar: the puck leaves the fingers faster than
-//! the hand moves, by a ratio that differs between an impact and a steady push (the script
-//! assumes a fixed `ScriptParams::slide_kick`), and the hand cannot move faster than about
-//! 0.75 m/s (less near the tool box's far edge), so a puck pushed in contact cannot reach the
-//! far goals; most failures stop short of the goal. (A run-up strike reaches them but scatters
-//! the puck sideways and in length: tried, worse.) Stack is measured for 2 blocks only.
+//! observation. Slide is below the 80 % bar (goals under 0.5 m from the puck succeed
+//! about 94 % of the time, 0.5–0.7 m about half, farther ones about one in six), for reasons
+//! measured on herd-sim: (1) the hand is slow far out — with full actions it moves about
+//! 0.75 m/s near x = 0.3 m, 0.6 at 0.55, 0.4 at 0.7 and 0.25 at 0.77 (the observed gripper
+//! velocity reads about two thirds of the hand's displacement rate) — so only a hit near the
+//! start can throw the puck fast enough for far goals, and such a hit tops out near 1.2 m/s
+//! (`v² / 2a` ≈ 0.7 m); (2) every new contact throws the puck ahead of the hand: a hit from
+//! rest leaves it at about 1.6–1.8 times the commanded hand speed with about 8 % spread in
+//! speed and 3.6° in direction (too much for a single hit to land mid-range goals: tried,
+//! about a third land), and a second contact with a moving puck adds 0.1–0.6 m/s almost
+//! regardless of the approach speed (about 20 % spread), so chasing a short puck to top it up
+//! overshoots more often than it helps (tried, worse at every distance); even a steady push
+//! jitters the puck's speed by ±20 %. Most failures stop short of the goal. Stack is measured
+//! for 2 blocks only.
 
 mod command;
 mod demonstrator;

@@ -26,6 +26,13 @@ pub struct ScriptParams {
     /// contact pushes it out ahead). Default 1.65, tuned on herd-sim's Slide (with the
     /// time-aware strike speed of the script).
     pub slide_kick: f64,
+    /// Slide goals at least this far from the puck (m) get one calibrated hit from rest
+    /// instead of the push: the hand is too slow far out to add speed to a moving puck.
+    /// Default 0.7.
+    pub slide_hit_distance: f64,
+    /// Fraction of the needed speed that hit aims at (the puck slides a little further than
+    /// `v² / 2a` predicts from its measured speed). Default 0.92.
+    pub slide_hit_aim: f64,
     /// Half extents (x, y) of the closed finger pair's footprint in the tool frame, m (the
     /// corner Slide strikes with). Default (0.011, 0.016), the two 22 × 16 mm finger boxes of
     /// `configs/robots/panda.urdf` side by side.
@@ -59,6 +66,8 @@ impl ScriptParams {
             gain: 6.0,
             slide_deceleration: friction * config.physics.gravity.abs(),
             slide_kick: 1.65,
+            slide_hit_distance: 0.7,
+            slide_hit_aim: 0.92,
             pusher_half_extents: [0.011, 0.016],
             workspace_min: config.control.workspace_min,
             workspace_max: config.control.workspace_max,

@@ -339,6 +339,12 @@ pub(crate) enum SlidePhase {
     /// Creep forward until the fingers touch the puck (no kick: a hand arriving fast throws
     /// the puck off at more than its own speed).
     Touch,
+    /// Far goals only (see [`ScriptParams::slide_hit_distance`]): hit the resting puck once
+    /// from the standing point at the constant commanded speed `speed` (action units) that
+    /// throws it at the needed speed ([`hit_command`]) until two steps after the puck starts
+    /// moving (`moving` counts them), then brake. No push follows: the hand cannot catch up
+    /// with a fast puck out there.
+    Hit { speed: f64, moving: u32 },
     /// Push the puck in contact with rising speed (at most the speed `v` that brings it to
     /// the goal by the episode's end, see [`release_speed`]) until it moves that fast.
     /// `speed` is the commanded hand speed in action units.
@@ -371,6 +377,20 @@ fn release_speed(p: &ScriptParams, remaining: f64, step: usize) -> f64 {
     } else {
         remaining / left + 0.5 * a * left
     }
+}
+
+/// Commanded hand speed (action units) of a hit from rest that throws the puck at `speed`
+/// m/s in direction `u`, from the measured response of herd-sim's Slide: a command `s` throws
+/// the puck at about `s (2.12 - 0.975 s + 0.36 |u_y|)` m/s (faster sideways, where the arm
+/// moves faster; spread about 8 %), which tops out near 1.2 m/s. Saturates at 1.
+fn hit_command(speed: f64, u: [f64; 3]) -> f64 {
+    let a = 2.12 + 0.36 * u[1].abs();
+    let b = 0.975;
+    let disc = a * a - 4.0 * b * speed;
+    if disc <= 0.0 {
+        return 1.0;
+    }
+    ((a - disc.sqrt()) / (2.0 * b)).clamp(0.05, 1.0)
 }
 
 fn slide_step(
@@ -435,7 +455,16 @@ fn slide_step(
                     && xy_distance(g, inside_workspace(p, standing(0.02))) < 0.01
                     && norm(view.gripper_velocity()) < 0.004
                 {
-                    *phase = SlidePhase::Touch;
+                    *phase = if remaining >= p.slide_hit_distance {
+                        // The hit lands about two steps from now.
+                        let aim = p.slide_hit_aim * release_speed(p, remaining, step + 2);
+                        SlidePhase::Hit {
+                            speed: hit_command(aim, u),
+                            moving: 0,
+                        }
+                    } else {
+                        SlidePhase::Touch
+                    };
                     continue;
                 }
                 return command;
@@ -450,6 +479,25 @@ fn slide_step(
                     continue;
                 }
                 return steer(0.12);
+            }
+            SlidePhase::Hit { speed, moving } => {
+                if moving == 0 && (norm(lateral) > 0.025 || along < -(r + 0.06)) {
+                    *phase = SlidePhase::Rise;
+                    continue;
+                }
+                // The hit pushes, then throws the puck: keep the command for two steps after
+                // it starts moving.
+                if moving >= 2 || g[0] > p.workspace_max[0] - 0.03 {
+                    *phase = SlidePhase::Brake { steps: 0 };
+                    continue;
+                }
+                let moving = if puck_speed > 0.05 {
+                    moving + 1
+                } else {
+                    moving
+                };
+                *phase = SlidePhase::Hit { speed, moving };
+                return steer(speed);
             }
             SlidePhase::Strike { speed } => {
                 if norm(lateral) > 0.025 || along < -(r + 0.12) {
