@@ -41,20 +41,20 @@
 //!
 //! Limitations: Cartesian action mode only (no joint-mode demonstrator); the script knows the
 //! table height, object size and finger footprint from the environment config, not from the
-//! observation. Slide is below the 80 % bar (goals under 0.5 m from the puck succeed
-//! about 94 % of the time, 0.5–0.7 m about half, farther ones about one in six), for reasons
-//! measured on herd-sim: (1) the hand is slow far out — with full actions it moves about
-//! 0.75 m/s near x = 0.3 m, 0.6 at 0.55, 0.4 at 0.7 and 0.25 at 0.77 (the observed gripper
-//! velocity reads about two thirds of the hand's displacement rate) — so only a hit near the
-//! start can throw the puck fast enough for far goals, and such a hit tops out near 1.2 m/s
-//! (`v² / 2a` ≈ 0.7 m); (2) every new contact throws the puck ahead of the hand: a hit from
-//! rest leaves it at about 1.6–1.8 times the commanded hand speed with about 8 % spread in
-//! speed and 3.6° in direction (too much for a single hit to land mid-range goals: tried,
-//! about a third land), and a second contact with a moving puck adds 0.1–0.6 m/s almost
-//! regardless of the approach speed (about 20 % spread), so chasing a short puck to top it up
-//! overshoots more often than it helps (tried, worse at every distance); even a steady push
-//! jitters the puck's speed by ±20 %. Most failures stop short of the goal. Stack is measured
-//! for 2 blocks only.
+//! observation. Slide is below the 80 % bar (of the 1,000 episodes, goals under 0.5 m
+//! from the puck succeed 94.8 %, 0.5–0.7 m 43 %, farther ones 18 %), for reasons measured on
+//! herd-sim: (1) the hand is slow far out — with full actions it moves about 0.75 m/s near x =
+//! 0.3 m, 0.6 at 0.55, 0.4 at 0.7 and 0.25 at 0.77 (the observed, instantaneous gripper
+//! velocity reads one half to three quarters of the hand's mean speed over the step; the puck's
+//! observed velocity is exact) — so only a hit near the start can throw the puck fast enough
+//! for far goals, and such a hit tops out near 1.2 m/s (`v² / 2a` ≈ 0.7 m); (2) every new
+//! contact throws the puck ahead of the hand: a hit from rest leaves it at about 1.6–1.8 times
+//! the commanded hand speed with about 8 % spread in speed and 3.6° in direction (too much for
+//! a single hit to land mid-range goals: tried, about a third land), and a second contact with
+//! a moving puck adds 0.1–0.6 m/s almost regardless of the approach speed (about 20 % spread),
+//! so chasing a short puck to top it up overshoots more often than it helps (tried, worse at
+//! every distance); even a steady push jitters the puck's speed by ±20 %. Most failures stop
+//! short of the goal. Stack is measured for 2 blocks only.
 
 mod command;
 mod demonstrator;
