@@ -161,6 +161,7 @@ impl ArmEnvConfig {
             ("gains.arm_stiffness", self.gains.arm_stiffness),
             ("gains.finger_stiffness", self.gains.finger_stiffness),
             ("gains.finger_max_force", self.gains.finger_max_force),
+            ("gains.finger_speed", self.gains.finger_speed),
         ] {
             if !positive(value) {
                 return Err(bad(field, "> 0", value));
@@ -280,6 +281,10 @@ pub struct GainsConfig {
     pub finger_damping: f64,
     /// Finger force cap, N (the grip force per finger). Default 20.
     pub finger_max_force: f64,
+    /// Fastest the finger motor targets move, m/s per finger. Default 0.25 (4 cm in 4 steps).
+    /// Without a limit the targets jumped in one step and the stiff motors slammed the pads
+    /// into a block: a block off the fingers' centre line was shot out at 2–5 m/s.
+    pub finger_speed: f64,
 }
 
 impl Default for GainsConfig {
@@ -291,6 +296,7 @@ impl Default for GainsConfig {
             finger_stiffness: 2000.0,
             finger_damping: 20.0,
             finger_max_force: 20.0,
+            finger_speed: 0.25,
         }
     }
 }

@@ -21,8 +21,11 @@ pub(crate) struct TaskState {
     pub tool_target: [f64; 3],
     /// Arm joint commands (the kinematic posture the IK tracks), rad.
     pub arm_command: Vec<f64>,
-    /// Finger target (each finger), m.
+    /// Finger target (each finger) the action asked for, m.
     pub finger_command: f64,
+    /// Finger motor target (each finger), m: follows `finger_command` at most at
+    /// `gains.finger_speed`, so the fingers close like a gripper's, not in one jump.
+    pub finger_target: f64,
     /// The physics diverged in this episode; steps return the last valid observation.
     pub diverged: bool,
     /// The last valid observation.
@@ -160,6 +163,7 @@ impl ArmEnv {
             tool_target: measured_home,
             arm_command: home_posture.clone(),
             finger_command: fingers[0],
+            finger_target: fingers[0],
             diverged: false,
             last_obs: Default::default(),
         };
@@ -509,7 +513,11 @@ impl ArmEnv {
             .map(|(q, t)| q + t / stiffness)
             .collect();
         self.world.set_arm_targets(&targets);
-        let f = self.state.finger_command;
+        let step = self.config.gains.finger_speed * self.config.physics.control_period
+            / self.config.physics.substeps as f64;
+        let gap = self.state.finger_command - self.state.finger_target;
+        self.state.finger_target += gap.clamp(-step, step);
+        let f = self.state.finger_target;
         self.world.set_finger_targets([f, f]);
     }
 
@@ -650,6 +658,7 @@ impl Env for ArmEnv {
         } else {
             self.world.arm.finger_upper[0]
         };
+        self.state.finger_target = self.state.finger_command;
         self.sample_objects_and_goal();
         self.apply_motor_targets();
         let obs = self.observe();

@@ -303,3 +303,32 @@ fn gripper_command_is_the_finger_target_in_metres_as_in_fetch() {
     }
     assert!(push.finger_opening() < 1e-3);
 }
+
+/// The finger motor targets move at most `gains.finger_speed`: a close command from fully
+/// open takes several steps (a one-step jump slammed the pads into a block and shot it away),
+/// and a config without the limit (a huge speed) closes within one step's travel of the
+/// motors.
+#[test]
+fn fingers_close_no_faster_than_the_finger_speed() {
+    let config = common::config(Task::PickPlace);
+    let per_step = 2.0 * config.gains.finger_speed * config.physics.control_period;
+    let mut env = ArmEnv::new(config.clone()).unwrap();
+    env.reset(Some(1));
+    let open = env.finger_opening();
+    env.step(&[0.0, 0.0, 0.0, -1.0]);
+    let closed_by = open - env.finger_opening();
+    assert!(
+        closed_by > 0.5 * per_step && closed_by <= per_step + 1e-3,
+        "closed by {closed_by} in one step, limit {per_step}"
+    );
+    let mut fast = config;
+    fast.gains.finger_speed = 1e3;
+    let mut env = ArmEnv::new(fast).unwrap();
+    env.reset(Some(1));
+    env.step(&[0.0, 0.0, 0.0, -1.0]);
+    assert!(
+        open - env.finger_opening() > 1.5 * per_step,
+        "without the limit: {}",
+        open - env.finger_opening()
+    );
+}
