@@ -55,7 +55,9 @@
 //! gravity feed-forward (`target + tau_gravity / stiffness`, from rapier's link Jacobians).
 //! The gripper command is, as in Fetch, each finger's position target in metres clipped to
 //! the joint range (0.04 m or more opens fully; zero or less closes, with a 20 N force cap
-//! per finger); the second finger is coupled to the first, as the
+//! per finger); the finger motor targets follow the command at 0.25 m/s at most (4 cm in 4
+//! steps: a target that jumped in one step slammed the pads into the block and could shoot
+//! it away at several m/s); the second finger is coupled to the first, as the
 //! Panda's `<mimic>` says (the coupling is applied to any robot's two finger joints). Reach, Push and Slide keep the fingers closed. Joint mode: joint target
 //! increments of `action[i] × 0.05 rad`, then the gripper command.
 //!
@@ -69,7 +71,10 @@
 //! through it: the 10,000-step random runs check that centres stay above the top). Physics
 //! is single precision (rapier `f32`). Observed velocities of a resting object held in a
 //! grasp include rapier's small bias velocities (mm/s). Slide's goals mostly lie out of the
-//! arm's reach, as in Fetch (only the puck gets there). [`herd_core::Env::step`] panics on an
+//! arm's reach, as in Fetch (only the puck gets there). The hand does not follow the
+//! commanded 0.05 m per step everywhere: the 5 cm anti-wind-up lead and the arm's slowdown
+//! near full extension cap it at about 0.75 m/s near x = 0.3 and 0.25 m/s at x = 0.77 (Fetch's
+//! mocap follows exactly), which is what keeps the scripted Slide below 80 %. [`herd_core::Env::step`] panics on an
 //! action of the wrong length (use [`ArmEnv::try_step`] for an error).
 
 pub mod bench;
