@@ -4,7 +4,7 @@
 //! A group is a directory: either one run (it holds `progress.csv`) or a directory of runs
 //! (its subdirectories holding `progress.csv`, e.g. one per seed: `runs/pick_place/s1`, `s2`,
 //! …), taken in name order. For each group the table gives, over its runs, the metric at fixed
-//! epochs (mean, sample standard deviation, min–max) and the first epoch at which each run
+//! epochs (median, mean, sample standard deviation, min–max) and the first epoch at which each run
 //! reached a threshold, with the wall time it took (median over the runs that got there).
 
 use std::path::{Path, PathBuf};
@@ -159,8 +159,8 @@ pub fn median(values: &[f64]) -> Option<f64> {
     })
 }
 
-/// A Markdown table: one row per group with `metric` at each of `epochs` (mean ± std and
-/// min–max over the group's runs, `n` = runs that reached that epoch) and, with `threshold`,
+/// A Markdown table: one row per group with `metric` at each of `epochs` (median / mean ± std
+/// and min–max over the group's runs, `n` = runs that reached that epoch) and, with `threshold`,
 /// the first epoch each run reached it and the median wall time to get there.
 pub fn markdown_table(
     groups: &[RunGroup],
@@ -169,7 +169,11 @@ pub fn markdown_table(
     threshold: Option<f64>,
 ) -> Result<String, RunError> {
     let mut header = vec!["group".to_string(), "runs".to_string()];
-    header.extend(epochs.iter().map(|e| format!("{metric} @ epoch {e}")));
+    header.extend(
+        epochs
+            .iter()
+            .map(|e| format!("{metric} @ epoch {e}: median / mean ± std (min–max)")),
+    );
     if let Some(t) = threshold {
         header.push(format!("first epoch ≥ {t} (per run)"));
         header.push(format!("median wall to ≥ {t}"));
@@ -180,12 +184,12 @@ pub fn markdown_table(
         let mut row = vec![g.label.clone(), g.runs.len().to_string()];
         for &e in epochs {
             let values = g.at_epoch(metric, e)?;
-            row.push(match spread(&values) {
-                Some((mean, std, min, max)) => format!(
-                    "{mean:.2} ± {std:.2} ({min:.2}–{max:.2}, n={})",
+            row.push(match (median(&values), spread(&values)) {
+                (Some(med), Some((mean, std, min, max))) => format!(
+                    "{med:.2} / {mean:.2} ± {std:.2} ({min:.2}–{max:.2}, n={})",
                     values.len()
                 ),
-                None => "–".into(),
+                _ => "–".into(),
             });
         }
         if let Some(t) = threshold {
@@ -237,7 +241,7 @@ mod tests {
         );
         let table = markdown_table(&[group], "test_success", &[1], Some(0.9)).unwrap();
         let row = table.lines().nth(2).unwrap();
-        assert!(row.contains("0.53 ± 0.35 (0.20–0.90, n=3)"), "{row}");
+        assert!(row.contains("0.50 / 0.53 ± 0.35 (0.20–0.90, n=3)"), "{row}");
         assert!(row.contains("2, 1, never"), "{row}");
         assert!(row.contains("25 s (2 of 3 runs)"), "{row}");
 
