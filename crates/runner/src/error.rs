@@ -26,6 +26,9 @@ pub enum RunError {
     Buffer(#[from] herd_buffers::BufferError),
     #[error("environment: {0}")]
     Env(String),
+    /// A demo or recording file (the message names it).
+    #[error("{0}")]
+    Record(#[from] herd_record::RecordError),
     #[error("plot {0}")]
     Plot(String),
 }

@@ -46,10 +46,7 @@ pub fn recording_meta(
     match env {
         EnvConfig::Arm(arm) => {
             meta.robot = arm.robot.urdf.display().to_string();
-            meta.robot_sha256 = sha256_file(&arm.robot.urdf).map_err(|e| RunError::Io {
-                path: arm.robot.urdf.clone(),
-                message: e.to_string(),
-            })?;
+            meta.robot_sha256 = sha256_file(&arm.robot.urdf)?;
             meta.step_duration_ns = (arm.physics.control_period * 1e9).round() as u64;
         }
         EnvConfig::Pendulum => meta.step_duration_ns = 50_000_000,
@@ -75,27 +72,21 @@ pub fn write_episodes(
         path: path.to_path_buf(),
         message: e.to_string(),
     };
-    let record = |e: herd_record::RecordError| RunError::Io {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    };
     if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
         std::fs::create_dir_all(parent).map_err(io)?;
     }
     let mut tmp = path.as_os_str().to_owned();
     tmp.push(".partial");
     let tmp = std::path::PathBuf::from(tmp);
-    let mut writer = DemoWriter::create(&tmp, meta).map_err(record)?;
+    let mut writer = DemoWriter::create(&tmp, meta)?;
     for (k, (episode, &seed)) in episodes.iter().zip(seeds).enumerate() {
         let scenes = match env {
             EnvConfig::Arm(arm) => Some(replay_scenes(arm, episode, seed, k)?),
             _ => None,
         };
-        writer
-            .write_episode(episode, Some(seed), scenes.as_deref())
-            .map_err(record)?;
+        writer.write_episode(episode, Some(seed), scenes.as_deref())?;
     }
-    let report = writer.finish().map_err(record)?;
+    let report = writer.finish()?;
     std::fs::rename(&tmp, path).map_err(io)?;
     Ok(report)
 }
