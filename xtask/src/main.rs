@@ -33,7 +33,7 @@ struct Cli {
 enum Command {
     /// Train as a config says (configs/*.toml); a missing demo file the config names is
     /// generated first (100 demos, seed 0). Without `--config`: the default job (train
-    /// configs/pick_place_demos.toml, evaluate the best checkpoint, write the learning curve).
+    /// configs/pick_place_bc.toml, evaluate the best checkpoint, write the learning curve).
     Train {
         /// Experiment config [the default job].
         #[arg(long)]
@@ -155,7 +155,7 @@ enum Command {
 }
 
 /// The experiment of the default job.
-const DEFAULT_CONFIG: &str = "configs/pick_place_demos.toml";
+const DEFAULT_CONFIG: &str = "configs/pick_place_bc.toml";
 /// Demo files that a config names but that do not exist yet are generated: 100 episodes
 /// (or `demos.n_demos`), seed 0, as `cargo xtask gen-demos` would make them.
 const GENERATED_DEMOS_SEED: u64 = 0;
