@@ -58,9 +58,10 @@ pub fn recording_meta(
     Ok(meta)
 }
 
-/// Writes `episodes` (episode `k` reset with `seeds[k]` in an environment of `env`) to `path`,
-/// atomically (a temporary file renamed at the end). For the arm each state also gets its
-/// scene, drawn by replaying the episode; a replay that departs from the recording is an error.
+/// Writes `episodes` (episode `k` reset with `seeds[k]` in an environment of `env`) to `path`
+/// (atomically: herd-record's writer renames its temporary file at the end). For the arm each
+/// state also gets its scene, drawn by replaying the episode in one fresh arm; a replay that
+/// departs from the recording is an error.
 pub fn write_episodes(
     path: &Path,
     env: &EnvConfig,
@@ -68,38 +69,38 @@ pub fn write_episodes(
     episodes: &[Episode],
     seeds: &[u64],
 ) -> Result<WriteReport, RunError> {
-    let io = |e: std::io::Error| RunError::Io {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    };
     if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(parent).map_err(io)?;
+        std::fs::create_dir_all(parent).map_err(|e| RunError::Io {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
     }
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".partial");
-    let tmp = std::path::PathBuf::from(tmp);
-    let mut writer = DemoWriter::create(&tmp, meta)?;
+    // One arm for every replay: a seeded reset fully determines the episode's start.
+    let mut arm = match env {
+        EnvConfig::Arm(config) => {
+            Some(herd_sim::ArmEnv::new(config.clone()).map_err(|e| RunError::Env(e.to_string()))?)
+        }
+        _ => None,
+    };
+    let mut writer = DemoWriter::create(path, meta)?;
     for (k, (episode, &seed)) in episodes.iter().zip(seeds).enumerate() {
-        let scenes = match env {
-            EnvConfig::Arm(arm) => Some(replay_scenes(arm, episode, seed, k)?),
-            _ => None,
+        let scenes = match &mut arm {
+            Some(arm) => Some(replay_scenes(arm, episode, seed, k)?),
+            None => None,
         };
         writer.write_episode(episode, Some(seed), scenes.as_deref())?;
     }
-    let report = writer.finish()?;
-    std::fs::rename(&tmp, path).map_err(io)?;
-    Ok(report)
+    Ok(writer.finish()?)
 }
 
-/// The scene of every state of `episode`, replayed from `seed` in a fresh arm.
+/// The scene of every state of `episode`, replayed from `seed` in `env`.
 fn replay_scenes(
-    arm: &herd_sim::ArmEnvConfig,
+    env: &mut herd_sim::ArmEnv,
     episode: &Episode,
     seed: u64,
     k: usize,
 ) -> Result<Vec<SceneFrame>, RunError> {
     use herd_core::Env;
-    let mut env = herd_sim::ArmEnv::new(arm.clone()).map_err(|e| RunError::Env(e.to_string()))?;
     let diverged = |t: usize| {
         RunError::Env(format!(
             "episode {k} (seed {seed}) does not replay: the observation after {t} steps differs from the recording"

@@ -77,7 +77,13 @@ fn eval_record_writes_the_scored_episodes_with_scenes() {
         assert_eq!(scenes.len(), e.len() + 1);
         assert!(!scenes[0].entities.is_empty());
     }
-    assert!(!out.with_extension("mcap.partial").exists());
+    // Written atomically: nothing but the run directory and the recording is left behind.
+    let mut left: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    left.sort();
+    assert_eq!(left, ["eval.mcap", "run"]);
 }
 
 #[test]
