@@ -81,7 +81,8 @@ impl ArmEnv {
         };
         let settings = IkSettings {
             rest_posture: Some(rest.clone()),
-            dt: config.physics.control_period,
+            // The QP bounds each joint's step by velocity · dt: scaling dt scales the limits.
+            dt: config.physics.control_period * config.joint_speed_scale(),
             ..IkSettings::default()
         };
         let mut ik = IkSolver::new(chain, settings);
@@ -545,8 +546,9 @@ impl ArmEnv {
                 // Anti wind-up: the target never leads the measured tool by more than max_lead.
                 let lead = sub(target, measured);
                 let lead_norm = norm(lead);
-                if lead_norm > control.max_lead {
-                    let s = control.max_lead / lead_norm;
+                let max_lead = self.config.max_lead();
+                if lead_norm > max_lead {
+                    let s = max_lead / lead_norm;
                     target = [0, 1, 2].map(|k| measured[k] + lead[k] * s);
                 }
                 self.state.tool_target = target;

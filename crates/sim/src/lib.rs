@@ -51,7 +51,12 @@
 //! Cartesian mode: the commanded tool target moves by `action[0..3] × 0.05 m`, is clipped to
 //! the workspace box and to 5 cm ahead of the measured tool (anti wind-up); one warm-started
 //! QP step of `herd-kinematics` per control step moves the commanded posture toward it with
-//! the tool pointing down at a fixed yaw; the motors track the commanded posture with a
+//! the tool pointing down at a fixed yaw, each joint by at most its URDF velocity limit times
+//! the control period. Under the Panda's own limits the hand is slower than Fetch's mocap
+//! (about 0.8 m/s near the base, 0.55 m/s at x = 0.65, where the action contract allows
+//! 1.25 m/s); Slide, which needs a strike at full speed, triples the limits and allows an 8 cm
+//! lead (`control.slide_joint_speed_scale`, `control.slide_max_lead`), and its hand then
+//! follows 0.05 m per step out to x = 0.73; the motors track the commanded posture with a
 //! gravity feed-forward (`target + tau_gravity / stiffness`, from rapier's link Jacobians).
 //! The gripper command is, as in Fetch, each finger's position target in metres clipped to
 //! the joint range (0.04 m or more opens fully; zero or less closes, with a 20 N force cap

@@ -80,3 +80,45 @@ fn unreachable_targets_are_clipped_and_never_nan() {
         "{p:?} outside the workspace box"
     );
 }
+
+/// Tool x speeds (m/s) over 14 full-speed steps in +x after backing off to x = 0.25.
+fn forward_speeds(task: Task) -> Vec<(f64, f64)> {
+    let mut env = env(task);
+    env.reset(Some(1));
+    for _ in 0..10 {
+        env.step(&[-1.0, 0.0, 0.0, 0.0]);
+    }
+    let period = env.config().physics.control_period;
+    let mut previous = env.gripper_position()[0];
+    (0..14)
+        .map(|_| {
+            env.step(&[1.0, 0.0, 0.0, 0.0]);
+            let x = env.gripper_position()[0];
+            let speed = (x - previous) / period;
+            previous = x;
+            (x, speed)
+        })
+        .collect()
+}
+
+#[test]
+fn slide_hand_follows_the_full_action_speed_and_other_tasks_keep_the_panda_limits() {
+    // Slide: 0.05 m per step (1.25 m/s) is followed within 10 % from x = 0.35 to x = 0.7.
+    let slide = forward_speeds(Task::Slide);
+    let full = slide.iter().filter(|(x, _)| (0.35..=0.7).contains(x));
+    assert!(full.clone().count() >= 6, "{slide:?}");
+    for &(x, speed) in full {
+        assert!(
+            speed > 1.1 && speed < 1.35,
+            "Slide at x = {x:.2}: {speed:.2} m/s"
+        );
+    }
+    // Push keeps the Panda's joint velocity limits: clearly slower at the same reach.
+    let push = forward_speeds(Task::Push);
+    let fastest = push
+        .iter()
+        .filter(|(x, _)| (0.45..=0.7).contains(x))
+        .map(|&(_, speed)| speed)
+        .fold(0.0, f64::max);
+    assert!(fastest < 1.0, "Push: {push:?}");
+}
