@@ -80,9 +80,12 @@ pub struct BehaviourCloning {
 }
 
 /// Zuo et al.'s supervised critic loss on demo rows:
-/// `J_sup = mean (Q_sup − Q(s_E, a_E))²`, `Q_sup = H(a_E, μ(s_E)) + Q(s_E, μ(s_E))`, with
+/// `J_sup = mean (Q_sup − Q(s_E, a_E))²`, `Q_sup = H(a_E, μ(s_E)) + Q'(s_E, μ(s_E))`, with
 /// `H = 0` when `||μ(s_E) − a_E|| < epsilon` and `margin` otherwise. `Q_sup` is a fixed
-/// target (no gradient flows through it), like the TD target.
+/// target (no gradient flows through it), like the TD target, and like it is read from the
+/// target critic `Q'`: with the online critic (the paper's `Q`), which generalises from
+/// `a_E` to the nearby `μ(s_E)`, every update raised `Q(s_E, a_E)` by about the margin and
+/// the target with it, and `J_sup` diverged (1e6 within 4 epochs on the driving track).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SupervisedCritic {
     /// Distance (in action units) below which the actor agrees with the demonstrator.
@@ -245,8 +248,11 @@ struct Workspace {
     /// Critic forward on `[s, π(s)]` (actor loss).
     critic_pi_cache: MlpCache,
     actor_grad: Vec<f32>,
-    /// Q(s, π(s)) per row (actor loss, Q-filter, Zuo's Q_sup).
+    /// Q(s, π(s)) per row (actor loss, Q-filter).
     q_pi: Vec<f32>,
+    /// Q'(s, π(s)) per row from the first target critic (Zuo's Q_sup), and its forward cache.
+    q_pi_target: Vec<f32>,
+    target_pi_cache: MlpCache,
     /// Q(s, a) per row of the first critic (Q-filter).
     q_sa: Vec<f32>,
 }
@@ -327,6 +333,8 @@ impl Ddpg {
             critic_pi_cache: critics[0].net.cache(cap),
             actor_grad: vec![0.0; actor.n_params()],
             q_pi: vec![0.0; cap],
+            q_pi_target: vec![0.0; cap],
+            target_pi_cache: critics[0].target.cache(cap),
             q_sa: vec![0.0; cap],
         };
         let act_cap = 16;
@@ -534,8 +542,14 @@ impl Ddpg {
                 }
             }
         };
+        let supervised = if supervised_active {
+            c.supervised_critic
+        } else {
+            None
+        };
         // Phase 1, right: π(s) and Q(s, π(s)) with the current actor and first critic, needed
-        // by the actor loss, the Q-filter and Zuo's Q_sup.
+        // by the actor loss and the Q-filter, and for Zuo's Q_sup Q'(s, π(s)) with the first
+        // target critic.
         let mut phase1_right = || {
             let pi = actor.forward(&x_sa[..rows * input], rows, &mut ws.actor_cache, par);
             ws.pi[..rows * act].copy_from_slice(pi);
@@ -551,6 +565,15 @@ impl Ddpg {
                 par,
             );
             ws.q_pi[..rows].copy_from_slice(q_pi);
+            if supervised.is_some() {
+                let q_pi_target = critics[0].target.forward(
+                    &ws.x_spi[..rows * width],
+                    rows,
+                    &mut ws.target_pi_cache,
+                    par,
+                );
+                ws.q_pi_target[..rows].copy_from_slice(q_pi_target);
+            }
         };
         if split {
             rayon::join(phase1_left, phase1_right);
@@ -560,11 +583,6 @@ impl Ddpg {
         }
 
         // Phase 2, left: the critic loss(es) and their gradients.
-        let supervised = if supervised_active {
-            c.supervised_critic
-        } else {
-            None
-        };
         let mut critic_stats = (0.0f32, 0.0f32, 0.0f32);
         let mut phase2_left = || {
             for (i, critic) in critics.iter().enumerate() {
@@ -575,7 +593,7 @@ impl Ddpg {
                     supervised.map(|s| SupervisedTerms {
                         settings: s,
                         is_demo: &batch.is_demo,
-                        q_pi: &ws.q_pi[..rows],
+                        q_pi_target: &ws.q_pi_target[..rows],
                         pi: &ws.pi[..rows * act],
                         actions: &batch.actions,
                         action_dim: act,
@@ -883,8 +901,8 @@ fn all_finite(values: &[f32]) -> bool {
 pub struct SupervisedTerms<'a> {
     pub settings: SupervisedCritic,
     pub is_demo: &'a [bool],
-    /// `Q(s, μ(s))` per row.
-    pub q_pi: &'a [f32],
+    /// `Q'(s, μ(s))` per row, from the target critic.
+    pub q_pi_target: &'a [f32],
     /// `μ(s)`, column-major `rows × action_dim`.
     pub pi: &'a [f32],
     /// Demo actions, row-major.
@@ -924,7 +942,7 @@ pub fn critic_loss(
                 } else {
                     s.settings.margin
                 };
-                let q_sup = h + s.q_pi[r];
+                let q_sup = h + s.q_pi_target[r];
                 let e = q_sup - q[r];
                 j_sup += e * e;
                 d_q[r] += -2.0 * s.settings.lambda * e / n_demo as f32;

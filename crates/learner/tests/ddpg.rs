@@ -146,10 +146,10 @@ fn plain_actor_loss_matches_finite_differences() {
 
 #[test]
 fn supervised_critic_loss_gradient_wrt_q() {
-    // J = mean (q − y)² + λ mean_demo (Q_sup − q)², Q_sup = H + q_pi held fixed.
+    // J = mean (q − y)² + λ mean_demo (Q_sup − q)², Q_sup = H + Q'(s, π(s)) held fixed.
     let q = [0.3f32, -0.7, -1.2, 0.1];
     let y = [-0.5f32, -0.2, -1.0, 0.0];
-    let q_pi = [0.2f32, -0.9, -1.0, 0.4];
+    let q_pi_target = [0.2f32, -0.9, -1.0, 0.4];
     let pi = [0.5f32, 0.0, 0.9, -0.2]; // 4 rows × 1 action, column-major
     let actions = [0.52f32, 0.5, 0.9, 0.0];
     let is_demo = [true, true, false, true];
@@ -163,7 +163,7 @@ fn supervised_critic_loss_gradient_wrt_q() {
         let terms = SupervisedTerms {
             settings,
             is_demo: &is_demo,
-            q_pi: &q_pi,
+            q_pi_target: &q_pi_target,
             pi: &pi,
             actions: &actions,
             action_dim: 1,
@@ -174,7 +174,7 @@ fn supervised_critic_loss_gradient_wrt_q() {
     let terms = SupervisedTerms {
         settings,
         is_demo: &is_demo,
-        q_pi: &q_pi,
+        q_pi_target: &q_pi_target,
         pi: &pi,
         actions: &actions,
         action_dim: 1,
@@ -333,6 +333,37 @@ fn critic_learns_a_constant_target() {
         last = ddpg.update(&batch, false).unwrap().critic_loss;
     }
     assert!(last < 0.01 * first, "critic loss {first} -> {last}");
+}
+
+#[test]
+fn supervised_critic_target_comes_from_the_target_critic() {
+    // Demo rows only, TD target 0 (terminated, reward 0), J_sup weight λ = 10 with the margin
+    // always applied, and the target networks never updated. Per row the critic's fixed
+    // point is q = λ (H + Q'(s, π(s))) / (1 + λ) ≈ 0.9 with the frozen target critic; with a
+    // target read from the online critic, which generalises from a to π(s), it would be
+    // q = λ (H + q) / (1 + λ), i.e. q → λ H = 10.
+    let mut c = small_config();
+    c.target_clip = None;
+    let mut ddpg = Ddpg::new(c.clone()).unwrap();
+    ddpg.set_supervised_critic(Some(SupervisedCritic {
+        epsilon: 0.0,
+        margin: 1.0,
+        lambda: 10.0,
+    }));
+    let mut batch = random_batch(32, 32, &c, 21);
+    batch.terminated.iter_mut().for_each(|t| *t = 1.0);
+    batch.rewards.iter_mut().for_each(|r| *r = 0.0);
+    let mut mean_q = Vec::new();
+    for _ in 0..600 {
+        let stats = ddpg.update(&batch, true).unwrap();
+        assert!(stats.supervised_loss.is_finite());
+        mean_q.push(stats.mean_q);
+    }
+    let last = *mean_q.last().unwrap();
+    assert!(last > 0.3 && last < 2.0, "mean Q(s_E, a_E) = {last}");
+    // Settled, not drifting.
+    let before = mean_q[mean_q.len() - 100];
+    assert!((last - before).abs() < 0.1, "{before} -> {last}");
 }
 
 #[test]
