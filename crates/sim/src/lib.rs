@@ -76,11 +76,11 @@
 //! through it: the 10,000-step random runs check that centres stay above the top). Physics
 //! is single precision (rapier `f32`). Observed velocities of a resting object held in a
 //! grasp include rapier's small bias velocities (mm/s). Slide's goals mostly lie out of the
-//! arm's reach, as in Fetch (only the puck gets there). The hand does not follow the
-//! commanded 0.05 m per step everywhere: the 5 cm anti-wind-up lead and the arm's slowdown
-//! near full extension cap it at about 0.75 m/s near x = 0.3 and 0.25 m/s at x = 0.77 (Fetch's
-//! mocap follows exactly), which is what keeps the scripted Slide below 80 %. [`herd_core::Env::step`] panics on an
-//! action of the wrong length (use [`ArmEnv::try_step`] for an error).
+//! arm's reach, as in Fetch (only the puck gets there). Outside Slide the hand does not
+//! follow the commanded 0.05 m per step everywhere: the Panda's joint velocity limits cap it
+//! at about 0.8 m/s near x = 0.3 and 0.55 m/s at x = 0.65 (Fetch's mocap follows exactly);
+//! every arm result in the README was measured with these limits. [`herd_core::Env::step`]
+//! panics on an action of the wrong length (use [`ArmEnv::try_step`] for an error).
 
 pub mod bench;
 mod config;
