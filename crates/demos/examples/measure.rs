@@ -1,6 +1,13 @@
 //! Scripted success rates and generation time:
 //! `cargo run --release -p herd-demos --example measure -- [episodes] [threads] [tasks...]`
-//! (defaults: 1000 episodes, 2 threads, reach push slide pick_place stack).
+//! (defaults: 1000 episodes, 2 threads, reach push slide pick_place stack). Prints, per task,
+//! the success rate, the failures split by where the object ended (short of the goal, beyond
+//! it, beside it) and the success by the object's start → goal distance.
+//!
+//! Tuning knobs for this example only (environment variables): `HERD_MEASURE_SEED` (default
+//! 0), and Slide's `HERD_SLIDE_CHASE_FAR`, `HERD_SLIDE_CHASE_NEAR`, `HERD_SLIDE_CHASE_SWITCH`,
+//! `HERD_SLIDE_RAMP`, `HERD_SLIDE_APPROACH` overriding the `ScriptParams` fields of those
+//! names.
 
 use std::time::Instant;
 
@@ -35,11 +42,19 @@ fn main() {
         .into();
         let start = Instant::now();
         let mut params = ScriptParams::from_config(&config);
-        // Tuning knob for this example only: HERD_SLIDE_KICK overrides the strike model.
-        if let Ok(kick) = std::env::var("HERD_SLIDE_KICK") {
-            params.slide_kick = kick.parse().expect("HERD_SLIDE_KICK");
-        }
-        let generated = generate_with(&config, &params, episodes, 0, &options, threads, None)
+        let knob = |name: &str, value: &mut f64| {
+            if let Ok(text) = std::env::var(name) {
+                *value = text.parse().expect(name);
+            }
+        };
+        knob("HERD_SLIDE_CHASE_FAR", &mut params.slide_chase_far);
+        knob("HERD_SLIDE_CHASE_NEAR", &mut params.slide_chase_near);
+        knob("HERD_SLIDE_CHASE_SWITCH", &mut params.slide_chase_switch);
+        knob("HERD_SLIDE_RAMP", &mut params.slide_ramp);
+        knob("HERD_SLIDE_APPROACH", &mut params.slide_approach_gain);
+        let seed: u64 =
+            std::env::var("HERD_MEASURE_SEED").map_or(0, |s| s.parse().expect("HERD_MEASURE_SEED"));
+        let generated = generate_with(&config, &params, episodes, seed, &options, threads, None)
             .expect("generate");
         let wall = start.elapsed().as_secs_f64();
         let r = &generated.report;
@@ -71,6 +86,30 @@ fn main() {
                 long += 1;
             }
         }
+        // Success by the start → goal distance of the object, in 0.1 m bins.
+        let mut bins = [(0usize, 0usize); 10];
+        for e in &generated.episodes {
+            let start = e.achieved_goal(0);
+            let goal = e.desired_goal(e.len() - 1);
+            let d = ((goal[0] - start[0]).powi(2) + (goal[1] - start[1]).powi(2)).sqrt();
+            let bin = ((d / 0.1) as usize).min(9);
+            bins[bin].0 += 1;
+            bins[bin].1 += e.success() as usize;
+        }
+        let by_distance: Vec<String> = bins
+            .iter()
+            .enumerate()
+            .filter(|(_, (n, _))| *n > 0)
+            .map(|(i, (n, ok))| {
+                format!(
+                    "{:.1}-{:.1} m {:.0}% ({ok}/{n})",
+                    i as f64 * 0.1,
+                    (i + 1) as f64 * 0.1,
+                    100.0 * *ok as f64 / *n as f64
+                )
+            })
+            .collect();
+        println!("{task:<11} by distance: {}", by_distance.join(", "));
         println!(
             "{task:<11} failures: {short} short of the goal, {long} beyond it, {wide} beside it"
         );

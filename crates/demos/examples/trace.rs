@@ -1,5 +1,7 @@
 //! Prints one scripted episode step by step (phase, gripper, objects, action):
 //! `cargo run --release -p herd-demos --example trace -- <task> <episode index> [seed]`.
+//! Each line also shows the hand's and the first object's horizontal speed over the step
+//! (m/s). The Slide knobs of the measure example apply here too.
 
 use herd_core::{Env, Policy};
 use herd_demos::{DemoOptions, ScriptParams, ScriptedDemonstrator, episode_seed, parse_task};
@@ -17,7 +19,18 @@ fn main() {
     )
     .into();
     let mut env = ArmEnv::new(config.clone()).expect("env");
-    let params = ScriptParams::from_config(&config);
+    let mut params = ScriptParams::from_config(&config);
+    // The tuning knobs of the measure example.
+    let knob = |name: &str, value: &mut f64| {
+        if let Ok(text) = std::env::var(name) {
+            *value = text.parse().expect(name);
+        }
+    };
+    knob("HERD_SLIDE_CHASE_FAR", &mut params.slide_chase_far);
+    knob("HERD_SLIDE_CHASE_NEAR", &mut params.slide_chase_near);
+    knob("HERD_SLIDE_CHASE_SWITCH", &mut params.slide_chase_switch);
+    knob("HERD_SLIDE_RAMP", &mut params.slide_ramp);
+    knob("HERD_SLIDE_APPROACH", &mut params.slide_approach_gain);
     let episode = episode_seed(seed, index);
     let mut demo = ScriptedDemonstrator::new(params, DemoOptions::default(), 0);
     let mut obs = env.reset(Some(episode));
@@ -29,13 +42,22 @@ fn main() {
             .collect::<Vec<_>>()
             .join(",")
     };
+    let dt = config.physics.control_period;
+    let speed =
+        |a: [f64; 3], b: [f64; 3]| ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt() / dt;
     for t in 0..env.max_episode_steps() {
         demo.act(&obs, &mut action);
         let phase = demo.phase();
+        let (grip_before, objects_before) = (env.gripper_position(), env.object_positions());
         let step = env.step(&action);
         let objects: Vec<String> = env.object_positions().iter().map(|p| f(p)).collect();
+        // Horizontal speeds over the step, m/s: the hand's and the first object's.
+        let hand_speed = speed(grip_before, env.gripper_position());
+        let object_speed = objects_before
+            .first()
+            .map_or(0.0, |&o| speed(o, env.object_positions()[0]));
         println!(
-            "{t:3} {phase:<60} grip [{}] open {:.3} obj {:?} act [{:.2},{:.2},{:.2},{:.1}] ok {}",
+            "{t:3} {phase:<60} grip [{}] v {hand_speed:.2} open {:.3} obj {:?} v {object_speed:.2} act [{:.2},{:.2},{:.2},{:.1}] ok {}",
             f(&env.gripper_position()),
             env.finger_opening(),
             objects,

@@ -9,11 +9,14 @@
 //!   producing 4-d Cartesian actions `(dx, dy, dz, gripper)` with a proportional gain of 6 on
 //!   the position error and phases with hysteresis:
 //!   Reach — go to the goal; Push — rise, go behind the block on the goal → block line, lower,
-//!   push toward the goal correcting sideways drift, back off; Slide — the same approach,
-//!   then push the puck with rising speed until its speed `v` satisfies `v² / 2a ≥` the
-//!   distance left (`a` the friction deceleration), brake and let it slide; goals 0.7 m or
-//!   more away instead get one hit from rest at the commanded speed a fitted response
-//!   model says throws the puck there (`ScriptParams::slide_hit_distance`);
+//!   push toward the goal correcting sideways drift, back off; Slide — the same approach
+//!   (at 1.5 times the gain, to leave time for the push), touch the puck gently, then push
+//!   it closed loop on its measured speed: the hand runs faster than the puck by a fraction
+//!   of its speed deficit (the speed that brings it to the goal by the episode's end minus
+//!   its speed; a quarter while it would stop more than 0.2 m short, an eighth closer), so
+//!   each contact tops the speed up a little, and brakes once the puck's stopping point
+//!   (from its speed and the friction deceleration `a`) is within one step's travel of the
+//!   goal, or at the edge of the tool box;
 //!   PickAndPlace — above the block, descend, close, lift, carry (compensating the block's
 //!   offset in the hand), hold at the goal, regrasp if it slips; Stack-N — the same per block
 //!   in turn, set down on the tower, release, retreat upward, next block; a later block
@@ -36,25 +39,35 @@
 //!
 //! Measured (release, `cargo run --release -p herd-demos --example measure -- 1000 2`, seed 0,
 //! 1,000 episodes per task): Reach 100 %, Push 96.4 %, PickAndPlace 100 %, Stack-2 100 %,
-//! Slide 72.7 %; 100 PickAndPlace demos with scenes generate and write in about 3 s on 2
-//! threads (`--example gen_demos -- pick_place 100 <file>`).
+//! Slide 84.8 % (85.2 % and 85.3 % with seeds 1 and 2); 100 PickAndPlace demos with scenes
+//! generate and write in about 3 s on 2 threads (`--example gen_demos -- pick_place 100
+//! <file>`).
 //!
 //! Limitations: Cartesian action mode only (no joint-mode demonstrator); the script knows the
 //! table height, object size and finger footprint from the environment config, not from the
-//! observation. Slide is below the 80 % bar (of the 1,000 episodes, goals under 0.5 m
-//! from the puck succeed 94.8 %, 0.5–0.7 m 43 %, farther ones 18 %), for reasons measured on
-//! herd-sim: (1) the hand is slow far out — with full actions it moves about 0.75 m/s near x =
-//! 0.3 m, 0.6 at 0.55, 0.4 at 0.7 and 0.25 at 0.77 (the observed, instantaneous gripper
-//! velocity reads one half to three quarters of the hand's mean speed over the step; the puck's
-//! observed velocity is exact) — so only a hit near the start can throw the puck fast enough
-//! for far goals, and such a hit tops out near 1.2 m/s (`v² / 2a` ≈ 0.7 m); (2) every new
-//! contact throws the puck ahead of the hand: a hit from rest leaves it at about 1.6–1.8 times
-//! the commanded hand speed with about 8 % spread in speed and 3.6° in direction (too much for
-//! a single hit to land mid-range goals: tried, about a third land), and a second contact with
-//! a moving puck adds 0.1–0.6 m/s almost regardless of the approach speed (about 20 % spread),
-//! so chasing a short puck to top it up overshoots more often than it helps (tried, worse at
-//! every distance); even a steady push jitters the puck's speed by ±20 %. Most failures stop
-//! short of the goal. Stack is measured for 2 blocks only.
+//! observation. Stack is measured for 2 blocks only. Slide's far goals are the hard part: of
+//! the 1,000 episodes, goals under 0.5 m from the puck succeed 96.3 %, 0.5–0.7 m 72.3 %,
+//! farther ones 45.8 % (failures: 69 short of the goal, 72 beyond it, 11 beside it). What was
+//! measured on herd-sim's Slide (its hand follows the 1.25 m/s action contract out to x = 0.73
+//! m): once the hand brakes, the puck's stopping point predicted from its observed velocity is
+//! right to 0.5–1.6 cm (standard deviation; it slides 0–2 cm further, more at higher speed) and
+//! its direction no longer changes; but every contact faster than the puck throws it ahead — a
+//! hit from rest at about 1.37 times the commanded hand speed with 15 % spread in speed and 8°
+//! in direction, a step commanded 0.04 / 0.08 / 0.12 m/s faster than the puck adds on average
+//! 0.06 / 0.13 / 0.22 m/s (spread 0.06–0.09) — so the push tops up in small steps and a far
+//! puck can reach the tool box's edge (or the episode's end) still short, while a late top-up
+//! can overshoot. Tried on Slide and measured no better (300 episodes unless said): the
+//! previous script, tuned for the slow hand (one hit from rest for goals from 0.7 m, a push
+//! whose hand speed was the needed speed over 1.65), 72.3 % over 1,000 — the push, in steady
+//! contact, kept the puck at the hand's speed and ran into the edge short; that push with the
+//! divisor 1.0–1.25: 31–60 %; one hit from rest for goals from 0.6 or 0.7 m with a refitted
+//! linear response (1.5–1.7 m/s per action unit, aim 0.9–1): 10–21 % of the 0.6–0.8 m goals
+//! against 37–63 % for the push, so the hit is gone; one deficit fraction for every shortfall
+//! (1/4: 71 %, 1/6 and 1/8: 78 %, 1/12 and 1/20: 37–76 %, short); adding a gap-closing speed
+//! (2–10 (m/s)/m times the gap to the puck): 45–72 %; a schedule reaching the needed speed
+//! within the hand's room to the tool box's edge: 58–76 %; letting go by a fraction of the
+//! distance instead of one step's travel: 75–78 % (stopping point within 90–100 % of the
+//! distance); an approach gain of 2 (83.8 % over 1,000, with one diverged episode) or 3 (77 %).
 
 mod command;
 mod demonstrator;

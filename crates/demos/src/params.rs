@@ -20,19 +20,27 @@ pub struct ScriptParams {
     /// reference demonstrator).
     pub gain: f64,
     /// Deceleration of a sliding puck, m/s² (Coulomb friction times g, the two frictions
-    /// averaged as rapier does), used to choose Slide's strike speed.
+    /// averaged as rapier does), used to predict where Slide's puck stops.
     pub slide_deceleration: f64,
-    /// Ratio of the speed a pushed puck leaves the fingers with to the hand's speed (the
-    /// contact pushes it out ahead). Default 1.65, tuned on herd-sim's Slide (with the
-    /// time-aware strike speed of the script).
-    pub slide_kick: f64,
-    /// Slide goals at least this far from the puck (m) get one calibrated hit from rest
-    /// instead of the push: the hand is too slow far out to add speed to a moving puck.
-    /// Default 0.7.
-    pub slide_hit_distance: f64,
-    /// Fraction of the needed speed that hit aims at (the puck slides a little further than
-    /// `v² / 2a` predicts from its measured speed). Default 0.92.
-    pub slide_hit_aim: f64,
+    /// Slide's push runs the hand faster than the puck by its speed deficit (the speed it
+    /// needs to reach the goal minus its measured speed) divided by this, while the puck
+    /// would stop more than [`ScriptParams::slide_chase_switch`] short of the goal. Default
+    /// 4, tuned on herd-sim's Slide.
+    pub slide_chase_far: f64,
+    /// The same divisor once the puck would stop within `slide_chase_switch` of the goal:
+    /// gentler, since every contact throws the puck ahead with two to three times the
+    /// speed difference. Default 8.
+    pub slide_chase_near: f64,
+    /// Shortfall (m) of the puck's stopping point below which the push uses
+    /// `slide_chase_near`. Default 0.2.
+    pub slide_chase_switch: f64,
+    /// Most the push's commanded hand speed rises per step, action units. Default 0.05
+    /// (0.06 m/s per step).
+    pub slide_ramp: f64,
+    /// Multiplier of the proportional gain while Slide's hand approaches its standing point
+    /// behind the puck: a quicker approach leaves more time for the push. Default 1.5 (2
+    /// measured no better and once made herd-sim diverge).
+    pub slide_approach_gain: f64,
     /// Half extents (x, y) of the closed finger pair's footprint in the tool frame, m (the
     /// corner Slide strikes with). Default (0.011, 0.016), the two 22 × 16 mm finger boxes of
     /// `configs/robots/panda.urdf` side by side.
@@ -65,9 +73,11 @@ impl ScriptParams {
             episode_steps: config.episode_steps(),
             gain: 6.0,
             slide_deceleration: friction * config.physics.gravity.abs(),
-            slide_kick: 1.65,
-            slide_hit_distance: 0.7,
-            slide_hit_aim: 0.92,
+            slide_chase_far: 4.0,
+            slide_chase_near: 8.0,
+            slide_chase_switch: 0.2,
+            slide_ramp: 0.05,
+            slide_approach_gain: 1.5,
             pusher_half_extents: [0.011, 0.016],
             workspace_min: config.control.workspace_min,
             workspace_max: config.control.workspace_max,

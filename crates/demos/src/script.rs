@@ -339,15 +339,11 @@ pub(crate) enum SlidePhase {
     /// Creep forward until the fingers touch the puck (no kick: a hand arriving fast throws
     /// the puck off at more than its own speed).
     Touch,
-    /// Far goals only (see [`ScriptParams::slide_hit_distance`]): hit the resting puck once
-    /// from the standing point at the constant commanded speed `speed` (action units) that
-    /// throws it at the needed speed ([`hit_command`]) until two steps after the puck starts
-    /// moving (`moving` counts them), then brake. No push follows: the hand cannot catch up
-    /// with a fast puck out there.
-    Hit { speed: f64, moving: u32 },
-    /// Push the puck in contact with rising speed (at most the speed `v` that brings it to
-    /// the goal by the episode's end, see [`release_speed`]) until it moves that fast.
-    /// `speed` is the commanded hand speed in action units.
+    /// Push the puck toward the goal, closed loop on its measured speed: the hand runs a
+    /// fraction of the puck's speed deficit faster than the puck (see [`chase_speed`]), so
+    /// every contact tops the speed up a little, until the puck's stopping point (exact once
+    /// it slides freely) reaches the goal. `speed` is the commanded hand speed in action
+    /// units.
     Strike { speed: f64 },
     /// Brake the hand (the puck slides off) for a few steps.
     Brake { steps: u32 },
@@ -364,6 +360,11 @@ fn leading_corner(p: &ScriptParams, u: [f64; 3]) -> [f64; 3] {
     [wx * sign(u[0]), wy * sign(u[1]), 0.0]
 }
 
+/// Seconds left in the episode after the step being decided (at least one step).
+fn time_left(p: &ScriptParams, step: usize) -> f64 {
+    p.episode_steps.saturating_sub(step + 1).max(1) as f64 * p.step_duration
+}
+
 /// Speed (m/s) the puck needs now to be at the goal, `remaining` m away, when the episode
 /// ends (success is judged on the last step, so it need not have stopped): the speed that
 /// stops it at the goal (`v² = 2 a d`) when it has time to stop, else `d / τ + a τ / 2`, which
@@ -371,7 +372,7 @@ fn leading_corner(p: &ScriptParams, u: [f64; 3]) -> [f64; 3] {
 fn release_speed(p: &ScriptParams, remaining: f64, step: usize) -> f64 {
     let a = p.slide_deceleration;
     let stopping = (2.0 * a * remaining).sqrt();
-    let left = p.episode_steps.saturating_sub(step + 1).max(1) as f64 * p.step_duration;
+    let left = time_left(p, step);
     if stopping <= a * left {
         stopping
     } else {
@@ -379,18 +380,30 @@ fn release_speed(p: &ScriptParams, remaining: f64, step: usize) -> f64 {
     }
 }
 
-/// Commanded hand speed (action units) of a hit from rest that throws the puck at `speed`
-/// m/s in direction `u`, from the measured response of herd-sim's Slide: a command `s` throws
-/// the puck at about `s (2.12 - 0.975 s + 0.36 |u_y|)` m/s (faster sideways, where the arm
-/// moves faster; spread about 8 %), which tops out near 1.2 m/s. Saturates at 1.
-fn hit_command(speed: f64, u: [f64; 3]) -> f64 {
-    let a = 2.12 + 0.36 * u[1].abs();
-    let b = 0.975;
-    let disc = a * a - 4.0 * b * speed;
-    if disc <= 0.0 {
-        return 1.0;
-    }
-    ((a - disc.sqrt()) / (2.0 * b)).clamp(0.05, 1.0)
+/// How far (m) a puck sliding freely at `speed` m/s travels by the episode's end (or until
+/// it stops).
+fn travel(p: &ScriptParams, speed: f64, step: usize) -> f64 {
+    let a = p.slide_deceleration;
+    let speed = speed.max(0.0);
+    let t = (speed / a).min(time_left(p, step));
+    speed * t - 0.5 * a * t * t
+}
+
+/// Hand speed (m/s) of the push for a puck moving at `puck_speed` m/s that needs `needed`
+/// m/s and would stop `shortfall` m short of the goal if let go now: the puck's own speed
+/// plus a fraction of its deficit ([`ScriptParams::slide_chase_far`] while it is far short,
+/// [`ScriptParams::slide_chase_near`] within [`ScriptParams::slide_chase_switch`]). A hand
+/// running at the puck's speed keeps it in contact; every contact faster than that throws
+/// the puck ahead with two to three times the speed difference, so small differences keep
+/// the last top-up small.
+fn chase_speed(p: &ScriptParams, puck_speed: f64, needed: f64, shortfall: f64) -> f64 {
+    let chase = if shortfall > p.slide_chase_switch {
+        p.slide_chase_far
+    } else {
+        p.slide_chase_near
+    };
+    let puck_speed = puck_speed.max(0.0);
+    puck_speed + (needed - puck_speed).max(0.0) / chase
 }
 
 fn slide_step(
@@ -425,7 +438,6 @@ fn slide_step(
     let lateral = [e[0] - along * u[0], e[1] - along * u[1], 0.0];
     let dt = p.step_duration;
     let puck_speed = dot_xy(view.object_velocity(0), u) / dt;
-    let needed = release_speed(p, remaining, step);
     let units_per_speed = dt / p.action_scale;
     let steer = |speed: f64| Command {
         motion: Motion::Velocity([
@@ -443,8 +455,12 @@ fn slide_step(
                     continue;
                 }
                 let mut rising = false;
-                let command =
+                let mut command =
                     approach_behind(p, g, o, inside_workspace(p, standing(0.02)), &mut rising);
+                // A quicker approach leaves more of the episode for the push.
+                if let Motion::To { target, .. } = &mut command.motion {
+                    *target = add(g, scale(sub(*target, g), p.slide_approach_gain));
+                }
                 *phase = if rising {
                     SlidePhase::Rise
                 } else {
@@ -455,16 +471,7 @@ fn slide_step(
                     && xy_distance(g, inside_workspace(p, standing(0.02))) < 0.01
                     && norm(view.gripper_velocity()) < 0.004
                 {
-                    *phase = if remaining >= p.slide_hit_distance {
-                        // The hit lands about two steps from now.
-                        let aim = p.slide_hit_aim * release_speed(p, remaining, step + 2);
-                        SlidePhase::Hit {
-                            speed: hit_command(aim, u),
-                            moving: 0,
-                        }
-                    } else {
-                        SlidePhase::Touch
-                    };
+                    *phase = SlidePhase::Touch;
                     continue;
                 }
                 return command;
@@ -480,40 +487,22 @@ fn slide_step(
                 }
                 return steer(0.12);
             }
-            SlidePhase::Hit { speed, moving } => {
-                if moving == 0 && (norm(lateral) > 0.025 || along < -(r + 0.06)) {
-                    *phase = SlidePhase::Rise;
-                    continue;
-                }
-                // The hit pushes, then throws the puck: keep the command for two steps after
-                // it starts moving.
-                if moving >= 2 || g[0] > p.workspace_max[0] - 0.03 {
-                    *phase = SlidePhase::Brake { steps: 0 };
-                    continue;
-                }
-                let moving = if puck_speed > 0.05 {
-                    moving + 1
-                } else {
-                    moving
-                };
-                *phase = SlidePhase::Hit { speed, moving };
-                return steer(speed);
-            }
             SlidePhase::Strike { speed } => {
                 if norm(lateral) > 0.025 || along < -(r + 0.12) {
                     *phase = SlidePhase::Rise;
                     continue;
                 }
-                // The puck leaves the hand faster than the hand moves (`slide_kick` times):
-                // the hand aims at needed / kick, and stops once the puck is fast enough.
-                if puck_speed >= 0.95 * needed || g[0] > p.workspace_max[0] - 0.03 {
+                // Where the puck stops if let go now is known to about a centimetre (its
+                // measured speed and the friction deceleration): let go once that is within
+                // one step's travel of the goal, or at the edge of the tool box.
+                let shortfall = remaining - travel(p, puck_speed, step);
+                if shortfall <= puck_speed * dt || g[0] > p.workspace_max[0] - 0.03 {
                     *phase = SlidePhase::Brake { steps: 0 };
                     continue;
                 }
-                let cap = (needed * units_per_speed / p.slide_kick).min(1.0);
-                // Quick ramp while far below the aim, fine near it.
-                let ramp = if speed < 0.7 * cap { 0.15 } else { 0.05 };
-                let speed = (speed + ramp).min(cap);
+                let needed = release_speed(p, remaining, step);
+                let hand = chase_speed(p, puck_speed, needed, shortfall);
+                let speed = (speed + p.slide_ramp).min(hand * units_per_speed).min(1.0);
                 *phase = SlidePhase::Strike { speed };
                 return steer(speed);
             }
@@ -819,4 +808,45 @@ fn parking_spot(
         }
     }
     fallback.unwrap_or([spot[0] + 0.12, spot[1], z])
+}
+
+#[cfg(test)]
+mod tests {
+    use herd_sim::ArmEnvConfig;
+
+    use super::*;
+
+    fn slide_params() -> ScriptParams {
+        ScriptParams::from_config(&ArmEnvConfig::for_task(Task::Slide))
+    }
+
+    #[test]
+    fn a_puck_let_go_at_the_release_speed_travels_to_the_goal() {
+        let p = slide_params();
+        // Early (it stops at the goal) and late in the episode (it is still sliding there).
+        for step in [15, 30, 45] {
+            for remaining in [0.05, 0.3, 0.6, 0.9] {
+                let speed = release_speed(&p, remaining, step);
+                let travelled = travel(&p, speed, step);
+                assert!(
+                    (travelled - remaining).abs() < 1e-9,
+                    "step {step}, {remaining} m: speed {speed} travels {travelled}"
+                );
+            }
+        }
+        assert_eq!(travel(&p, -0.3, 10), 0.0);
+    }
+
+    #[test]
+    fn the_push_chases_the_puck_by_a_fraction_of_its_deficit() {
+        let p = slide_params();
+        let far = chase_speed(&p, 0.4, 1.2, 0.5);
+        let near = chase_speed(&p, 0.4, 1.2, 0.1);
+        assert!((far - (0.4 + 0.8 / p.slide_chase_far)).abs() < 1e-12);
+        assert!((near - (0.4 + 0.8 / p.slide_chase_near)).abs() < 1e-12);
+        assert!(near < far && far < 1.2);
+        // A puck already fast enough is only followed, never pushed harder.
+        assert_eq!(chase_speed(&p, 0.9, 0.7, 0.1), 0.9);
+        assert_eq!(chase_speed(&p, -0.1, 0.8, 0.5), 0.8 / p.slide_chase_far);
+    }
 }

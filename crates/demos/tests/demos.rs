@@ -40,17 +40,9 @@ fn bar(task: Task) -> f64 {
 /// What the default suite asks of 40 episodes: the bar minus 7.5 points. With a true rate at
 /// the bar, 40 episodes fall that far below it with probability ≈ 2 % (binomial tail, about
 /// 2.2 standard deviations), so a pass says the script is near its bar and a failure says it
-/// regressed. Slide is the exception: its script is below the 80 % today (72.7 %
-/// over 1,000 episodes, see the crate docs), so the default suite only guards against a
-/// regression: 55 %, about 2.5 standard deviations of a 40-episode rate below 72.7 % (the
-/// suite's own 40 episodes score 57.5 %, inside that spread), and the `HERD_LONG` test holds
-/// it to the bar.
+/// regressed.
 fn default_floor(task: Task) -> f64 {
-    if task == Task::Slide {
-        0.55
-    } else {
-        bar(task) - 0.075
-    }
+    bar(task) - 0.075
 }
 
 #[test]
