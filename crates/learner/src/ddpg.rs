@@ -517,13 +517,9 @@ impl Ddpg {
                 let q_next = critic
                     .target
                     .forward(x_next, rows, &mut ws.cache_target[i], par);
-                for r in 0..rows {
+                for (target, &q) in ws.target_q[..rows].iter_mut().zip(&q_next[..rows]) {
                     // TD3 takes the smaller of the twin targets.
-                    ws.target_q[r] = if i == 0 {
-                        q_next[r]
-                    } else {
-                        ws.target_q[r].min(q_next[r])
-                    };
+                    *target = if i == 0 { q } else { target.min(q) };
                 }
             }
             for r in 0..rows {

@@ -387,13 +387,13 @@ mod tests {
         );
         let eps = 1e-3f32;
         let mut worst = 0.0f64;
-        for i in 0..net.n_params() {
+        for (i, &grad) in grads.iter().enumerate() {
             let mut plus = net.clone();
             plus.params_mut()[i] += eps;
             let mut minus = net.clone();
             minus.params_mut()[i] -= eps;
             let fd = (loss(&plus, &x, rows, &c) - loss(&minus, &x, rows, &c)) / (2.0 * eps as f64);
-            let err = (fd - grads[i] as f64).abs() / (1e-2 + fd.abs().max(grads[i].abs() as f64));
+            let err = (fd - grad as f64).abs() / (1e-2 + fd.abs().max(grad.abs() as f64));
             worst = worst.max(err);
         }
         for col in 0..2 {

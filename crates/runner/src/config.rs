@@ -145,6 +145,8 @@ fn default_xi() -> u64 {
 /// Which environment, with its parameters.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+// One value per run, read once: the arm variant's size costs nothing worth a Box.
+#[allow(clippy::large_enum_variant)]
 pub enum EnvConfig {
     /// Gymnasium Pendulum-v1.
     Pendulum,

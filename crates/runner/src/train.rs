@@ -349,12 +349,11 @@ fn train_in_pool(
                             false,
                             &mut batch,
                         )?;
-                        if let Some((_, d)) = &demos {
-                            if demo_rows > 0 {
-                                d.buffer.sample(
-                                    &mut rng, demo_rows, &her, reward_ref, true, &mut batch,
-                                )?;
-                            }
+                        if let Some((_, d)) = &demos
+                            && demo_rows > 0
+                        {
+                            d.buffer
+                                .sample(&mut rng, demo_rows, &her, reward_ref, true, &mut batch)?;
                         }
                     }
                     let stats =

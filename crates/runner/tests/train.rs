@@ -122,8 +122,7 @@ fn checkpoint_for_another_network_is_refused_naming_file_and_tensor() {
             init_from: Some(ckpt.clone()),
         },
     )
-    .err()
-    .expect("a mismatched checkpoint must be refused")
+    .expect_err("a mismatched checkpoint must be refused")
     .to_string();
     assert!(
         err.contains("latest.safetensors") && err.contains("actor.l0.weight"),
@@ -244,9 +243,7 @@ fn non_finite_loss_stops_training_and_keeps_the_last_good_checkpoint() {
     let mut c = config(&text);
     c.training.n_epochs = 3;
     let run = dir.path().join("run");
-    let err = train(&c, &run, &RunOptions::default())
-        .err()
-        .expect("training must stop");
+    let err = train(&c, &run, &RunOptions::default()).expect_err("training must stop");
     let message = err.to_string();
     assert!(
         message.contains("not finite") && message.contains("latest.safetensors"),
@@ -312,8 +309,7 @@ fn demos_feed_batches_and_files_for_other_tasks_are_refused() {
         &dir.path().join("refused"),
         &RunOptions::default(),
     )
-    .err()
-    .expect("refused")
+    .expect_err("refused")
     .to_string();
     assert!(err.contains("other.mcap") && err.contains("task"), "{err}");
     assert!(
