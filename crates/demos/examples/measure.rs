@@ -11,8 +11,9 @@
 
 use std::time::Instant;
 
-use herd_demos::{DemoOptions, ScriptParams, generate_with, parse_task};
-use herd_sim::ArmEnvConfig;
+mod common;
+
+use herd_demos::{DemoOptions, generate_with, parse_task};
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -34,24 +35,9 @@ fn main() {
         ..Default::default()
     };
     for task in tasks {
-        let mut config = ArmEnvConfig::for_task(parse_task(task).expect("task"));
-        config.robot.urdf = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../configs/robots/panda.urdf"
-        )
-        .into();
+        let config = common::config(parse_task(task).expect("task"));
         let start = Instant::now();
-        let mut params = ScriptParams::from_config(&config);
-        let knob = |name: &str, value: &mut f64| {
-            if let Ok(text) = std::env::var(name) {
-                *value = text.parse().expect(name);
-            }
-        };
-        knob("HERD_SLIDE_CHASE_FAR", &mut params.slide_chase_far);
-        knob("HERD_SLIDE_CHASE_NEAR", &mut params.slide_chase_near);
-        knob("HERD_SLIDE_CHASE_SWITCH", &mut params.slide_chase_switch);
-        knob("HERD_SLIDE_RAMP", &mut params.slide_ramp);
-        knob("HERD_SLIDE_APPROACH", &mut params.slide_approach_gain);
+        let params = common::params(&config);
         let seed: u64 =
             std::env::var("HERD_MEASURE_SEED").map_or(0, |s| s.parse().expect("HERD_MEASURE_SEED"));
         let generated = generate_with(&config, &params, episodes, seed, &options, threads, None)

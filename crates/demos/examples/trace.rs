@@ -4,33 +4,19 @@
 //! (m/s). The Slide knobs of the measure example apply here too.
 
 use herd_core::{Env, Policy};
-use herd_demos::{DemoOptions, ScriptParams, ScriptedDemonstrator, episode_seed, parse_task};
-use herd_sim::{ArmEnv, ArmEnvConfig};
+use herd_demos::{DemoOptions, ScriptedDemonstrator, episode_seed, parse_task};
+use herd_sim::ArmEnv;
+
+mod common;
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let task = parse_task(args.first().map(|s| s.as_str()).unwrap_or("pick_place")).expect("task");
     let index: u64 = args.get(1).map(|s| s.parse().expect("index")).unwrap_or(0);
     let seed: u64 = args.get(2).map(|s| s.parse().expect("seed")).unwrap_or(0);
-    let mut config = ArmEnvConfig::for_task(task);
-    config.robot.urdf = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../configs/robots/panda.urdf"
-    )
-    .into();
+    let config = common::config(task);
     let mut env = ArmEnv::new(config.clone()).expect("env");
-    let mut params = ScriptParams::from_config(&config);
-    // The tuning knobs of the measure example.
-    let knob = |name: &str, value: &mut f64| {
-        if let Ok(text) = std::env::var(name) {
-            *value = text.parse().expect(name);
-        }
-    };
-    knob("HERD_SLIDE_CHASE_FAR", &mut params.slide_chase_far);
-    knob("HERD_SLIDE_CHASE_NEAR", &mut params.slide_chase_near);
-    knob("HERD_SLIDE_CHASE_SWITCH", &mut params.slide_chase_switch);
-    knob("HERD_SLIDE_RAMP", &mut params.slide_ramp);
-    knob("HERD_SLIDE_APPROACH", &mut params.slide_approach_gain);
+    let params = common::params(&config);
     let episode = episode_seed(seed, index);
     let mut demo = ScriptedDemonstrator::new(params, DemoOptions::default(), 0);
     let mut obs = env.reset(Some(episode));

@@ -8,17 +8,13 @@ use herd_demos::{
     inspect_command, write_demo_file,
 };
 use herd_record::{DemoWriter, Expect, ReadMode, export_npz, import_npz, read_demo_file};
-use herd_sim::{ArmEnv, ArmEnvConfig, Task};
+use herd_sim::{ArmEnv, Task};
 
-fn config(task: Task) -> ArmEnvConfig {
-    let mut config = ArmEnvConfig::for_task(task);
-    config.robot.urdf = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../configs/robots/panda.urdf"
-    )
-    .into();
-    config
-}
+// The examples' helpers: `config(task)` resolves the robot against the workspace root.
+#[path = "../examples/common/mod.rs"]
+#[allow(dead_code)]
+mod common;
+use common::config;
 
 fn no_scene() -> DemoOptions {
     DemoOptions {
