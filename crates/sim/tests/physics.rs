@@ -114,10 +114,11 @@ fn a_struck_puck_slides_beyond_the_hand() {
     let behind = [puck[0] - 0.07, puck[1], puck[2] + 0.1];
     move_to(&mut env, behind, -1.0, 30, 3);
     move_to(&mut env, [behind[0], behind[1], puck[2]], -1.0, 30, 5);
-    // Strike: full speed along +x for a few steps, then stop.
+    // Strike: half speed (0.6 m/s) along +x for a few steps, then stop. (At Slide's full
+    // 1.25 m/s the puck leaves at about 1.7 m/s and slides off the 1.4 m table.)
     let mut hand_end = 0.0;
     for _ in 0..4 {
-        env.step(&[1.0, 0.0, 0.0, -1.0]);
+        env.step(&[0.5, 0.0, 0.0, -1.0]);
         hand_end = env.gripper_position()[0];
     }
     for _ in 0..40 {
