@@ -32,7 +32,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Train as a config says (configs/*.toml); a missing demo file the config names is
-    /// generated first (100 demos, seed 0). Without `--config`: the default job (train
+    /// generated first (`demos.n_demos` episodes, else 100; seed 0). Without `--config`: the default job (train
     /// configs/pick_place_bc.toml, evaluate the best checkpoint, write the learning curve).
     Train {
         /// Experiment config [the default job].
