@@ -3,7 +3,18 @@
 use std::time::Duration;
 
 use anyhow::Result;
+use clap::Args;
 use serde_json::{Value, json};
+
+/// Arguments of `cargo xtask bench`.
+#[derive(Args)]
+pub struct BenchArgs {
+    #[arg(long)]
+    pub json: bool,
+    /// Seconds per measurement.
+    #[arg(long, default_value_t = 2.0)]
+    pub seconds: f64,
+}
 
 /// Runs the benchmarks and prints them (one JSON line with `--json`).
 pub fn run(as_json: bool, seconds: f64) -> Result<()> {

@@ -20,6 +20,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
 use crate::mlp::InputGrad;
+use crate::sync::{GradientSync, LocalSync};
 use crate::tensors::{self, TensorMap};
 use crate::{Adam, LearnerError, Mlp, MlpCache, Normalizer, OutputActivation};
 
@@ -734,7 +735,25 @@ impl Ddpg {
         batch: &Batch,
         supervised_active: bool,
     ) -> Result<UpdateStats, LearnerError> {
+        self.update_synced(batch, supervised_active, &mut LocalSync)
+    }
+
+    /// [`Ddpg::update`] with the gradients passed through `sync` (averaged over workers)
+    /// before the finiteness checks and the Adam steps: each critic's gradient in order, then
+    /// the actor's when it is due.
+    pub fn update_synced(
+        &mut self,
+        batch: &Batch,
+        supervised_active: bool,
+        sync: &mut dyn GradientSync,
+    ) -> Result<UpdateStats, LearnerError> {
         let (stats, actor_due) = self.losses_and_gradients(batch, supervised_active)?;
+        for grad in &mut self.ws.critic_grads {
+            sync.average(grad);
+        }
+        if actor_due {
+            sync.average(&mut self.ws.actor_grad);
+        }
         let update = self.updates;
         let finite = |what, ok: bool| {
             if ok {

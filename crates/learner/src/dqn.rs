@@ -11,6 +11,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::ddpg::NormSettings;
+use crate::sync::{GradientSync, LocalSync};
 use crate::tensors::{self, TensorMap};
 use crate::{Adam, LearnerError, Mlp, MlpCache, Normalizer, OutputActivation};
 
@@ -141,6 +142,16 @@ impl Dqn {
 
     /// One gradient step. Batch actions hold the action index as `f32`.
     pub fn update(&mut self, batch: &Batch) -> Result<DqnStats, LearnerError> {
+        self.update_synced(batch, &mut LocalSync)
+    }
+
+    /// [`Dqn::update`] with the gradient passed through `sync` (averaged over workers) before
+    /// the finiteness check and the Adam step.
+    pub fn update_synced(
+        &mut self,
+        batch: &Batch,
+        sync: &mut dyn GradientSync,
+    ) -> Result<DqnStats, LearnerError> {
         let rows = batch.len();
         let c = &self.config;
         if rows > c.batch_capacity {
@@ -227,6 +238,7 @@ impl Dqn {
             None,
             par,
         );
+        sync.average(&mut self.grad);
         if !self.grad.iter().all(|g| g.is_finite()) {
             return Err(LearnerError::NonFinite {
                 what: "DQN gradient",

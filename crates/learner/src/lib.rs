@@ -31,6 +31,7 @@ mod error;
 mod kernels;
 mod mlp;
 mod normalizer;
+mod sync;
 mod tensors;
 
 pub use adam::Adam;
@@ -41,4 +42,5 @@ pub use dqn::{Dqn, DqnConfig, DqnStats, TdLoss};
 pub use error::LearnerError;
 pub use mlp::{InputGrad, Mlp, MlpCache, OutputActivation};
 pub use normalizer::{Normalizer, NormalizerStats};
+pub use sync::{GradientSync, LocalSync};
 pub use tensors::{Tensor, TensorData, TensorMap};

@@ -24,6 +24,7 @@
 
 pub mod agent;
 pub mod checkpoint;
+pub mod collective;
 pub mod config;
 pub mod demos;
 mod envs;

@@ -1,0 +1,105 @@
+//! `cargo xtask eval`: a checkpoint (or the scripted demonstrator) scored over seeded
+//! deterministic episodes, optionally recorded to MCAP.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Result;
+use clap::Args;
+
+/// Arguments of `cargo xtask eval`.
+#[derive(Args)]
+pub struct EvalArgs {
+    /// Checkpoint to score.
+    #[arg(
+        long,
+        required_unless_present = "scripted",
+        conflicts_with = "scripted"
+    )]
+    checkpoint: Option<PathBuf>,
+    /// Score the scripted demonstrator of this arm task instead (`pick_place`, …).
+    #[arg(long)]
+    scripted: Option<String>,
+    #[arg(long, default_value_t = 100)]
+    episodes: usize,
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Also write the episodes to this MCAP file (with the arm's scene channel for
+    /// Foxglove; `cargo xtask inspect` reads it).
+    #[arg(long, conflicts_with = "scripted")]
+    record: Option<PathBuf>,
+    #[arg(long)]
+    json: bool,
+}
+
+/// Runs `cargo xtask eval`.
+pub fn run(args: EvalArgs) -> Result<()> {
+    match (&args.checkpoint, &args.scripted) {
+        (None, Some(task)) => scripted(task, args.episodes, args.seed, args.json),
+        (Some(checkpoint), _) => {
+            policy(checkpoint, args.episodes, args.seed, args.record, args.json)
+        }
+        (None, None) => unreachable!("clap requires --checkpoint without --scripted"),
+    }
+}
+
+fn scripted(task: &str, episodes: usize, seed: u64, json: bool) -> Result<()> {
+    let config = herd_sim::ArmEnvConfig::for_task(herd_demos::parse_task(task)?);
+    let generated = herd_demos::generate(&config, episodes, seed, &Default::default(), 2, None)?;
+    let r = &generated.report;
+    if json {
+        let line = serde_json::json!({
+            "policy": "scripted",
+            "task": task,
+            "success_rate": r.success_rate,
+            "mean_return": r.mean_return,
+            "episodes": r.episodes,
+            "env_steps": (r.mean_length * r.episodes as f64).round() as u64,
+            "seed": seed,
+        });
+        println!("{line}");
+    } else {
+        println!(
+            "scripted {task}: success {:.3}, mean return {:.2} over {} episodes (seed {seed})",
+            r.success_rate, r.mean_return, r.episodes
+        );
+    }
+    Ok(())
+}
+
+fn policy(
+    checkpoint: &Path,
+    episodes: usize,
+    seed: u64,
+    record: Option<PathBuf>,
+    json: bool,
+) -> Result<()> {
+    let summary =
+        herd_runner::eval::evaluate_and_record(checkpoint, episodes, seed, record.as_deref())?;
+    if let Some(path) = &record
+        && !json
+    {
+        println!(
+            "recorded {} episodes to {}",
+            summary.episodes,
+            path.display()
+        );
+    }
+    if json {
+        println!("{}", serde_json::to_string(&summary)?);
+    } else {
+        println!(
+            "{}: success {:.3}, mean return {:.2} over {} episodes (seed {seed})",
+            checkpoint.display(),
+            summary.success_rate,
+            summary.mean_return,
+            summary.episodes
+        );
+        if let Some(d) = &summary.driving {
+            println!(
+                "driving: mean track position {:+.2} (std {:.2}), mean speed {:.1} km/h",
+                d.mean_track_pos, d.std_track_pos, d.mean_speed_kmh
+            );
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,92 @@
+//! `cargo xtask gen-demos`: scripted demonstrations (or the driving track's hand-coded
+//! driver) into an MCAP file.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+use clap::Args;
+
+/// Arguments of `cargo xtask gen-demos`.
+#[derive(Args)]
+pub struct GenDemosArgs {
+    /// `reach`, `push`, `slide`, `pick_place`, `stack`, or `driving` (the driving
+    /// track's hand-coded driver, for Zuo et al.'s experiment).
+    #[arg(long)]
+    task: String,
+    #[arg(long, default_value_t = 100)]
+    n: usize,
+    #[arg(long)]
+    out: PathBuf,
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    #[arg(long, default_value_t = 2)]
+    threads: usize,
+    /// Gaussian noise std added to the scripted actions.
+    #[arg(long, default_value_t = 0.0)]
+    action_noise: f32,
+    /// Std (m) of per-episode waypoint offsets.
+    #[arg(long, default_value_t = 0.0)]
+    waypoint_jitter: f32,
+    /// Fraction of deliberately poor episodes.
+    #[arg(long, default_value_t = 0.0)]
+    poor_fraction: f32,
+    /// Keep only successful episodes.
+    #[arg(long)]
+    only_successful: bool,
+    /// Episode length of `--task driving` (the env's `max_steps`).
+    #[arg(long, default_value_t = 1000)]
+    driving_steps: usize,
+    #[arg(long)]
+    json: bool,
+}
+
+/// Runs `cargo xtask gen-demos`.
+pub fn run(args: GenDemosArgs) -> Result<()> {
+    let GenDemosArgs {
+        task,
+        n,
+        out,
+        seed,
+        threads,
+        action_noise,
+        waypoint_jitter,
+        poor_fraction,
+        only_successful,
+        driving_steps,
+        json,
+    } = args;
+    let options = herd_demos::DemoOptions {
+        action_noise,
+        waypoint_jitter,
+        poor_fraction,
+        only_successful,
+        ..Default::default()
+    };
+    if let Some(parent) = out.parent() {
+        std::fs::create_dir_all(parent)?;
+    }
+    let summary = if task == "driving" {
+        anyhow::ensure!(
+            action_noise == 0.0 && waypoint_jitter == 0.0 && poor_fraction == 0.0,
+            "--action-noise, --waypoint-jitter and --poor-fraction apply to the arm tasks only"
+        );
+        herd_runner::record::gen_driving_demos(n, driving_steps, &out, seed, only_successful)?
+    } else {
+        herd_demos::gen_demos_command(&task, n, &out, seed, threads, options, !json)?
+    };
+    if json {
+        println!("{}", serde_json::to_string(&summary)?);
+    } else {
+        println!(
+            "{}: {} {} demos, success rate {:.3}, mean length {:.1}, {} bytes, {:.1} s",
+            out.display(),
+            summary.episodes,
+            summary.task,
+            summary.success_rate,
+            summary.mean_length,
+            summary.bytes,
+            summary.wall_s
+        );
+    }
+    Ok(())
+}

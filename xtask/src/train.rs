@@ -1,0 +1,166 @@
+//! `cargo xtask train`: one experiment, or the default job (train, evaluate, plot).
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use clap::Args;
+use herd_runner::config::{TrainConfig, default_run_dir};
+use herd_runner::train::RunOptions;
+
+/// Arguments of `cargo xtask train`.
+#[derive(Args)]
+pub struct TrainArgs {
+    /// Experiment config [the default job].
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Seed (overrides `training.seed`).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Run directory [runs/<config>-s<seed>].
+    #[arg(long)]
+    run_dir: Option<PathBuf>,
+    /// Start from this checkpoint's weights, optimiser and normaliser.
+    #[arg(long)]
+    init_from: Option<PathBuf>,
+    /// Override `training.n_epochs`.
+    #[arg(long)]
+    epochs: Option<usize>,
+    /// Override `training.threads` (results are reproducible per thread count; use 1 per
+    /// job when running two jobs side by side on two cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Print one JSON summary line at the end.
+    #[arg(long)]
+    json: bool,
+}
+
+/// The experiment of the default job.
+const DEFAULT_CONFIG: &str = "configs/pick_place_bc.toml";
+/// Demo files that a config names but that do not exist yet are generated: 100 episodes
+/// (or `demos.n_demos`), seed 0, as `cargo xtask gen-demos` would make them.
+const GENERATED_DEMOS_SEED: u64 = 0;
+
+/// Generates the config's demo file if it is missing (an MCAP file for the arm, from the
+/// scripted demonstrator with the config's own environment settings, or for the driving
+/// track, from its hand-coded driver). Deterministic, so a missing file is as good as a
+/// shipped one.
+fn ensure_demos(cfg: &TrainConfig, json: bool) -> Result<()> {
+    let Some(demos) = &cfg.demos else {
+        return Ok(());
+    };
+    if demos.file.exists() || demos.file.extension().is_none_or(|e| e != "mcap") {
+        return Ok(());
+    }
+    let n = demos.n_demos.unwrap_or(100);
+    if let Some(parent) = demos.file.parent() {
+        std::fs::create_dir_all(parent)?;
+    }
+    if !json {
+        println!(
+            "{} is missing: generating {n} demos (seed {GENERATED_DEMOS_SEED})",
+            demos.file.display()
+        );
+    }
+    let summary = match &cfg.env {
+        herd_runner::config::EnvConfig::Arm(arm) => herd_demos::gen_demos_with_config(
+            arm,
+            n,
+            &demos.file,
+            GENERATED_DEMOS_SEED,
+            cfg.training.threads,
+            Default::default(),
+            !json,
+        )?,
+        herd_runner::config::EnvConfig::Driving { max_steps } => {
+            herd_runner::record::gen_driving_demos(
+                n,
+                *max_steps,
+                &demos.file,
+                GENERATED_DEMOS_SEED,
+                false,
+            )?
+        }
+        _ => anyhow::bail!(
+            "{}: not found (no demonstrator exists for this environment to generate it)",
+            demos.file.display()
+        ),
+    };
+    if !json {
+        println!(
+            "generated {} ({} demos, demonstrator success {:.3})",
+            demos.file.display(),
+            summary.episodes,
+            summary.success_rate
+        );
+    }
+    Ok(())
+}
+
+/// Runs `cargo xtask train`.
+pub fn run(args: TrainArgs) -> Result<()> {
+    let TrainArgs {
+        config,
+        seed,
+        run_dir,
+        init_from,
+        epochs,
+        threads,
+        json,
+    } = args;
+    let default_job = config.is_none();
+    let config = config.unwrap_or_else(|| PathBuf::from(DEFAULT_CONFIG));
+    let mut cfg = TrainConfig::load(&config)?;
+    if let Some(seed) = seed {
+        cfg.training.seed = seed;
+    }
+    if let Some(epochs) = epochs {
+        cfg.training.n_epochs = epochs;
+    }
+    if let Some(threads) = threads {
+        anyhow::ensure!(threads > 0, "--threads must be positive");
+        cfg.training.threads = threads;
+    }
+    ensure_demos(&cfg, json)?;
+    let run_dir = run_dir.unwrap_or_else(|| default_run_dir(&config, cfg.training.seed));
+    let summary = herd_runner::train::train(
+        &cfg,
+        &run_dir,
+        &RunOptions {
+            progress: !json,
+            init_from,
+        },
+    )
+    .with_context(|| format!("training {}", config.display()))?;
+    if json && !default_job {
+        println!("{}", serde_json::to_string(&summary)?);
+    } else if !json {
+        println!(
+            "{}: test success {:.3}, mean return {:.2} after {} epochs, {} env steps, {:.1} s -> {}",
+            config.display(),
+            summary.success_rate,
+            summary.mean_return,
+            summary.epochs,
+            summary.env_steps,
+            summary.wall_s,
+            summary.run_dir.display()
+        );
+    }
+    if default_job {
+        let best = run_dir.join("best.safetensors");
+        let eval = herd_runner::eval::evaluate(&best, 100, cfg.training.seed + 7)?;
+        if json {
+            println!(
+                "{}",
+                serde_json::to_string(&serde_json::json!({ "train": summary, "eval": eval }))?
+            );
+        } else {
+            println!(
+                "best checkpoint: success {:.3} over {} evaluation episodes; curve in {}",
+                eval.success_rate,
+                eval.episodes,
+                run_dir.join("learning_curve.png").display()
+            );
+        }
+    }
+    Ok(())
+}
