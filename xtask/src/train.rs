@@ -128,6 +128,7 @@ pub fn run(args: TrainArgs) -> Result<()> {
         &RunOptions {
             progress: !json,
             init_from,
+            ..RunOptions::default()
         },
     )
     .with_context(|| format!("training {}", config.display()))?;

@@ -58,6 +58,15 @@ pub enum BufferError {
         good: f32,
         reason: &'static str,
     },
+    /// A batch was to hold more demonstration rows than rows.
+    #[error("{demo_rows} demonstration rows requested in a batch of {rows} rows")]
+    DemoRows { demo_rows: usize, rows: usize },
+    /// A saved buffer state does not fit the buffer.
+    #[error("{buffer}: invalid saved state: {reason}")]
+    InvalidState {
+        buffer: &'static str,
+        reason: String,
+    },
     /// A buffer was to be built from an empty list of episodes.
     #[error("{buffer}: no episodes given")]
     NoEpisodes { buffer: &'static str },

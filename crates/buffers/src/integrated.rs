@@ -1,7 +1,7 @@
 use herd_core::{Batch, Episode, GoalReward};
 use rand_chacha::ChaCha8Rng;
 
-use crate::{BufferError, HerConfig, ReplayBuffer, TransitionRing};
+use crate::{BufferError, HerConfig, ReplayBuffer, RingState, TransitionRing};
 
 /// Capacities and threshold of an [`IntegratedReplay`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -203,6 +203,25 @@ impl IntegratedReplay {
         }
         self.best.push_from_episode(&episode, best_t);
         self.replay.store_episode(episode)
+    }
+
+    /// Restores saved contents: `replay` episodes (oldest first) into `D_replay` only, and the
+    /// states of `D_good` and `D_best`. `D_demo` is not touched.
+    pub fn import_state(
+        &mut self,
+        replay: Vec<Episode>,
+        good: RingState,
+        best: RingState,
+    ) -> Result<(), BufferError> {
+        let mut restored = self.clone();
+        restored.replay.clear();
+        for episode in replay {
+            restored.replay.store_episode(episode)?;
+        }
+        restored.good.import_state(good)?;
+        restored.best.import_state(best)?;
+        *self = restored;
+        Ok(())
     }
 
     /// Stores a demonstration episode in `D_demo` only.

@@ -11,6 +11,9 @@
 //! * A demonstration buffer (Nair et al.) is a second `ReplayBuffer`: [`demo_buffer_from`].
 //! * [`IntegratedReplay`] — Zuo et al.'s `D_replay`, `D_demo`, `D_good` (by reward threshold)
 //!   and `D_best` (best transition per episode) with the switch rule and [`MixProportions`].
+//! * [`BatchSource`] — the composition of a run's batches in one type (own replay; own
+//!   replay + demo rows; integrated replay), with [`relabelled_transitions`], the normaliser
+//!   feed of new episodes.
 //! * [`bench`] — sampling throughput on Fetch-sized episodes for `cargo xtask bench`.
 //!
 //! Sampling appends to a caller-owned [`herd_core::Batch`] and does not allocate once the batch
@@ -27,10 +30,12 @@ mod error;
 mod her;
 mod integrated;
 mod replay;
+mod source;
 mod transition_ring;
 
 pub use error::BufferError;
 pub use her::{GoalStrategy, HerConfig};
 pub use integrated::{GoodSource, IntegratedConfig, IntegratedReplay, MixProportions, MixRows};
 pub use replay::{ReplayBuffer, demo_buffer_from};
-pub use transition_ring::TransitionRing;
+pub use source::{BatchSource, relabelled_transitions};
+pub use transition_ring::{RingState, TransitionRing};

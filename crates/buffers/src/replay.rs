@@ -166,6 +166,30 @@ impl ReplayBuffer {
         Batch::with_capacity(self.observation_dim, self.goal_dim, self.action_dim, rows)
     }
 
+    /// Replaces the contents by `episodes` (oldest first), as saved from a buffer of the same
+    /// dimensions and capacity; each is checked as [`ReplayBuffer::store_episode`] checks it.
+    /// Sampling afterwards draws exactly as it did from the saved buffer (it depends only on
+    /// the episodes and their order).
+    pub fn import_episodes(&mut self, episodes: Vec<Episode>) -> Result<(), BufferError> {
+        let total: usize = episodes.iter().map(Episode::len).sum();
+        if total > self.capacity_transitions {
+            return Err(BufferError::InvalidState {
+                buffer: self.name,
+                reason: format!(
+                    "{total} transitions exceed the capacity {}",
+                    self.capacity_transitions
+                ),
+            });
+        }
+        let mut restored = self.clone();
+        restored.clear();
+        for episode in episodes {
+            restored.store_episode(episode)?;
+        }
+        *self = restored;
+        Ok(())
+    }
+
     /// Removes every episode.
     pub fn clear(&mut self) {
         self.episodes.clear();

@@ -4,6 +4,19 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::BufferError;
 
+/// The contents of a [`TransitionRing`] (row-major arrays in storage order and the slot the
+/// next transition overwrites once full).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct RingState {
+    pub observations: Vec<f32>,
+    pub desired_goals: Vec<f32>,
+    pub actions: Vec<f32>,
+    pub rewards: Vec<f32>,
+    pub next_observations: Vec<f32>,
+    pub terminated: Vec<bool>,
+    pub head: usize,
+}
+
 /// A ring of single transitions `(observation, desired_goal, action, reward,
 /// next_observation, terminated)`, used for Zuo et al.'s `D_good` and `D_best`.
 ///
@@ -93,6 +106,74 @@ impl TransitionRing {
         self.next_observations[slot * obs..(slot + 1) * obs]
             .copy_from_slice(episode.observation(t + 1));
         self.terminated[slot] = episode.terminated[t];
+    }
+
+    /// The ring's contents in storage order, for saving a run's state.
+    pub fn export_state(&self) -> RingState {
+        RingState {
+            observations: self.observations.clone(),
+            desired_goals: self.desired_goals.clone(),
+            actions: self.actions.clone(),
+            rewards: self.rewards.clone(),
+            next_observations: self.next_observations.clone(),
+            terminated: self.terminated.clone(),
+            head: self.head,
+        }
+    }
+
+    /// Replaces the contents by a state of [`TransitionRing::export_state`] from a ring of the
+    /// same dimensions and capacity; array lengths, finiteness and `head` are checked.
+    pub fn import_state(&mut self, state: RingState) -> Result<(), BufferError> {
+        let n = state.rewards.len();
+        let (obs, goal, act) = (self.observation_dim, self.goal_dim, self.action_dim);
+        let invalid = |reason: String| BufferError::InvalidState {
+            buffer: self.name,
+            reason,
+        };
+        if n > self.capacity_transitions {
+            return Err(invalid(format!(
+                "{n} transitions exceed the capacity {}",
+                self.capacity_transitions
+            )));
+        }
+        for (what, len, expected) in [
+            ("observations", state.observations.len(), n * obs),
+            ("desired_goals", state.desired_goals.len(), n * goal),
+            ("actions", state.actions.len(), n * act),
+            ("next_observations", state.next_observations.len(), n * obs),
+            ("terminated", state.terminated.len(), n),
+        ] {
+            if len != expected {
+                return Err(invalid(format!(
+                    "{what} holds {len} values, expected {expected}"
+                )));
+            }
+        }
+        let finite = [
+            &state.observations,
+            &state.desired_goals,
+            &state.actions,
+            &state.rewards,
+            &state.next_observations,
+        ]
+        .iter()
+        .all(|v| v.iter().all(|x| x.is_finite()));
+        if !finite {
+            return Err(invalid("a value is not finite".into()));
+        }
+        if state.head >= self.capacity_transitions
+            || (n < self.capacity_transitions && state.head != 0)
+        {
+            return Err(invalid(format!("head {} with {n} transitions", state.head)));
+        }
+        self.observations = state.observations;
+        self.desired_goals = state.desired_goals;
+        self.actions = state.actions;
+        self.rewards = state.rewards;
+        self.next_observations = state.next_observations;
+        self.terminated = state.terminated;
+        self.head = state.head;
+        Ok(())
     }
 
     /// Reward of stored transition `slot` (storage order, not age order).

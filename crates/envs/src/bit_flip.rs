@@ -3,6 +3,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::EnvError;
+use crate::state::{EnvState, check_values};
 
 /// Bit flipping with `n` bits (Andrychowicz et al.'s HER toy task; seed 002).
 ///
@@ -55,6 +56,50 @@ impl BitFlip {
     /// Number of bits.
     pub fn n(&self) -> usize {
         self.bits.len()
+    }
+
+    /// The state: generator, values `bits ++ target` (0.0 / 1.0), steps.
+    pub fn export_state(&self) -> EnvState {
+        EnvState {
+            rng: self.rng.clone(),
+            values: self
+                .bits
+                .iter()
+                .chain(&self.target)
+                .map(|&b| b as f64)
+                .collect(),
+            steps: self.steps,
+        }
+    }
+
+    /// Restores a state of [`BitFlip::export_state`] for the same `n`; every bit must be 0 or
+    /// 1 and `steps <= n`.
+    pub fn import_state(&mut self, state: &EnvState) -> Result<(), EnvError> {
+        let n = self.n();
+        check_values("bit_flip", state, 2 * n)?;
+        if let Some(i) = state.values.iter().position(|&v| v != 0.0 && v != 1.0) {
+            return Err(EnvError::InvalidState {
+                env: "bit_flip",
+                reason: format!("value {i} is {}, not a bit", state.values[i]),
+            });
+        }
+        if state.steps > n {
+            return Err(EnvError::InvalidState {
+                env: "bit_flip",
+                reason: format!("steps {} exceed the episode limit {n}", state.steps),
+            });
+        }
+        self.rng = state.rng.clone();
+        for (dst, &v) in self
+            .bits
+            .iter_mut()
+            .chain(&mut self.target)
+            .zip(&state.values)
+        {
+            *dst = v as f32;
+        }
+        self.steps = state.steps;
+        Ok(())
     }
 
     fn observe(&self) -> GoalObs {

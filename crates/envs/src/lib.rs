@@ -23,8 +23,10 @@ mod bit_flip;
 pub mod driving;
 mod error;
 mod pendulum;
+mod state;
 
 pub use bit_flip::{BitFlip, BitFlipReward};
 pub use driving::{CarState, DrivingConfig, DrivingTrack, HandCodedDriver, TrackGeometry};
 pub use error::EnvError;
 pub use pendulum::{Pendulum, angle_normalize};
+pub use state::EnvState;

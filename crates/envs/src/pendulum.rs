@@ -4,6 +4,9 @@ use herd_core::{ActionSpace, Env, EnvSpec, GoalObs, Info, Step};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use crate::EnvError;
+use crate::state::{EnvState, check_values};
+
 /// Gravity, m/s² (Gymnasium's default `g = 10`).
 pub const GRAVITY: f64 = 10.0;
 /// Pendulum mass, kg.
@@ -81,6 +84,35 @@ impl Pendulum {
         self.theta_dot = theta_dot;
         self.steps = 0;
         self.observe()
+    }
+
+    /// The whole state: generator, values `[theta, theta_dot]`, steps.
+    pub fn export_state(&self) -> EnvState {
+        EnvState {
+            rng: self.rng.clone(),
+            values: vec![self.theta, self.theta_dot],
+            steps: self.steps,
+        }
+    }
+
+    /// Restores a state of [`Pendulum::export_state`] (finite values, `steps` within the
+    /// episode limit).
+    pub fn import_state(&mut self, state: &EnvState) -> Result<(), EnvError> {
+        check_values("pendulum", state, 2)?;
+        if state.steps > MAX_EPISODE_STEPS {
+            return Err(EnvError::InvalidState {
+                env: "pendulum",
+                reason: format!(
+                    "steps {} exceed the episode limit {MAX_EPISODE_STEPS}",
+                    state.steps
+                ),
+            });
+        }
+        self.rng = state.rng.clone();
+        self.theta = state.values[0];
+        self.theta_dot = state.values[1];
+        self.steps = state.steps;
+        Ok(())
     }
 
     fn observe(&self) -> GoalObs {

@@ -2,7 +2,8 @@
 
 use herd_core::{ActionSpace, Batch, EnvSpec};
 use herd_learner::{
-    Ddpg, DdpgConfig, Dqn, DqnConfig, NormSettings, Normalizer, Td3Options, TdLoss, TensorMap,
+    Ddpg, DdpgConfig, Dqn, DqnConfig, GradientSync, NormSettings, Normalizer, Td3Options, TdLoss,
+    TensorMap,
 };
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -170,17 +171,28 @@ impl Agent {
         }
     }
 
+    /// One update on `batch` in one process.
     pub fn update(
         &mut self,
         batch: &Batch,
         supervised_active: bool,
+    ) -> Result<StepStats, herd_learner::LearnerError> {
+        self.update_synced(batch, supervised_active, &mut herd_learner::LocalSync)
+    }
+
+    /// One update with every gradient passed through `sync` (averaged over workers).
+    pub fn update_synced(
+        &mut self,
+        batch: &Batch,
+        supervised_active: bool,
+        sync: &mut dyn GradientSync,
     ) -> Result<StepStats, herd_learner::LearnerError> {
         match self {
             Agent::Ddpg {
                 learner,
                 target_update,
             } => {
-                let s = learner.update(batch, supervised_active)?;
+                let s = learner.update_synced(batch, supervised_active, sync)?;
                 if *target_update == TargetUpdate::Update {
                     learner.update_target();
                 }
@@ -198,7 +210,7 @@ impl Agent {
                 })
             }
             Agent::Dqn(dqn) => {
-                let s = dqn.update(batch)?;
+                let s = dqn.update_synced(batch, sync)?;
                 Ok(StepStats {
                     critic_loss: s.loss,
                     mean_q: s.mean_q,

@@ -24,11 +24,44 @@ pub enum RunError {
     Learner(#[from] herd_learner::LearnerError),
     #[error("replay buffer: {0}")]
     Buffer(#[from] herd_buffers::BufferError),
+    /// What went wrong while running an environment (a message of the runner's own).
     #[error("environment: {0}")]
     Env(String),
+    /// An environment could not be built or given a state.
+    #[error("environment {env}: {source}")]
+    EnvBuild {
+        env: String,
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
+    /// An environment produced an observation or step an episode refuses.
+    #[error("environment {env}: {source}")]
+    Episode {
+        env: String,
+        #[source]
+        source: herd_core::CoreError,
+    },
+    /// A field of the run's config that a library refused when the run was built.
+    #[error("{file}: field `{field}`: {source}")]
+    ConfigField {
+        file: PathBuf,
+        field: &'static str,
+        #[source]
+        source: herd_buffers::BufferError,
+    },
+    /// The thread pool of `training.threads` could not be built.
+    #[error("thread pool of {threads} threads: {source}")]
+    ThreadPool {
+        threads: usize,
+        #[source]
+        source: rayon::ThreadPoolBuildError,
+    },
     /// A demo or recording file (the message names it).
     #[error("{0}")]
     Record(#[from] herd_record::RecordError),
-    #[error("plot {0}")]
-    Plot(String),
+    /// Another worker of a data-parallel run failed.
+    #[error("{0}")]
+    Worker(#[from] crate::collective::RankFailure),
+    #[error("{0}")]
+    Plot(#[from] crate::plot::PlotError),
 }

@@ -12,7 +12,7 @@ use crate::RunError;
 use crate::agent::Agent;
 use crate::checkpoint;
 use crate::record::{episode_seed, recording_meta, write_episodes};
-use crate::rollout::{ActionMode, Start};
+use crate::rollout::{Acting, Start};
 use crate::train::build_rollouts;
 
 /// The one-line summary of an evaluation (`--json`).
@@ -110,8 +110,7 @@ pub fn evaluate_and_record(
         let starts: Vec<Start> = (0..n_envs)
             .map(|i| Start::Seeded(episode_seed(seed, done + i)))
             .collect();
-        let round =
-            rollouts.round_from(&mut agent, ActionMode::Deterministic, &mut rng, &starts)?;
+        let round = rollouts.round_from(&mut agent, Acting::Deterministic, &mut rng, &starts)?;
         for e in round.episodes.into_iter().take(episodes - done) {
             success += e.success() as u8 as f64;
             ret += e.episode_return() as f64;

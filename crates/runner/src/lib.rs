@@ -4,7 +4,7 @@
 //!
 //! * [`config::TrainConfig`] — experiments as TOML (`configs/*.toml`), unknown or ill-typed
 //!   keys rejected with the file and field named.
-//! * [`train::train`] — the reference loop (epochs × cycles × batches, parallel environments,
+//! * [`train::train`] — the reference loop, a [`trainer::Trainer`] with its state in fields (epochs × cycles × batches, parallel environments,
 //!   normaliser fed with HER-relabelled transitions, deterministic test episodes), writing a
 //!   run directory: `config.toml`, `progress.csv` ([`log`]), `learning_curve.png`
 //!   ([`plot`]), `latest` / `best` / `epoch_NNNN` checkpoints ([`checkpoint`], safetensors,
@@ -36,6 +36,7 @@ pub mod record;
 pub mod rollout;
 pub mod summary;
 pub mod train;
+pub mod trainer;
 
 pub use envs::{TEST_SEED_OFFSET, WORKER_SEED_STRIDE, make_env};
 pub use error::RunError;

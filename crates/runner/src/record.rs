@@ -78,7 +78,12 @@ pub fn write_episodes(
     // One arm for every replay: a seeded reset fully determines the episode's start.
     let mut arm = match env {
         EnvConfig::Arm(config) => {
-            Some(herd_sim::ArmEnv::new(config.clone()).map_err(|e| RunError::Env(e.to_string()))?)
+            Some(
+                herd_sim::ArmEnv::new(config.clone()).map_err(|e| RunError::EnvBuild {
+                    env: format!("arm {}", config.task),
+                    source: e.into(),
+                })?,
+            )
         }
         _ => None,
     };
@@ -140,7 +145,11 @@ pub fn policy_episodes(
         let reset_seed = episode_seed(seed, k);
         let mut obs = environment.reset(Some(reset_seed));
         policy.reset();
-        let mut episode = Episode::start(&spec, &obs).map_err(|e| RunError::Env(e.to_string()))?;
+        let episode_err = |source| RunError::Episode {
+            env: spec.name.clone(),
+            source,
+        };
+        let mut episode = Episode::start(&spec, &obs).map_err(episode_err)?;
         loop {
             policy.act(&obs, &mut action);
             let step = environment.step(&action);
@@ -152,7 +161,7 @@ pub fn policy_episodes(
             }
             episode
                 .push(&obs.desired_goal, &action, &step)
-                .map_err(|e| RunError::Env(e.to_string()))?;
+                .map_err(episode_err)?;
             let done = step.done();
             obs = step.obs;
             if done {

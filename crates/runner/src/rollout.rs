@@ -8,10 +8,12 @@ use rayon::prelude::*;
 
 use crate::RunError;
 use crate::agent::{Agent, Explorer};
+use crate::envs::RunEnv;
 
-/// How actions are chosen.
+/// How a round chooses its actions (not herd-sim's `ActionMode`, which says what an arm
+/// action means).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ActionMode {
+pub enum Acting {
     /// The deterministic policy (evaluation).
     Deterministic,
     /// Policy plus exploration noise (training).
@@ -44,7 +46,7 @@ pub struct Round {
 
 /// A set of environments collecting one episode each per round.
 pub struct Rollouts {
-    envs: Vec<Box<dyn Env>>,
+    envs: Vec<RunEnv>,
     explorers: Vec<Explorer>,
     spec: EnvSpec,
     parallel: bool,
@@ -58,7 +60,7 @@ pub struct Rollouts {
 }
 
 impl Rollouts {
-    pub fn new(envs: Vec<Box<dyn Env>>, explorers: Vec<Explorer>, parallel: bool) -> Self {
+    pub fn new(envs: Vec<RunEnv>, explorers: Vec<Explorer>, parallel: bool) -> Self {
         let spec = envs[0].spec().clone();
         let reseed = vec![false; envs.len()];
         Rollouts {
@@ -87,7 +89,7 @@ impl Rollouts {
     }
 
     /// The environments (for goal rewards and recording).
-    pub fn envs_mut(&mut self) -> &mut [Box<dyn Env>] {
+    pub fn envs_mut(&mut self) -> &mut [RunEnv] {
         &mut self.envs
     }
 
@@ -95,18 +97,18 @@ impl Rollouts {
     pub fn round(
         &mut self,
         agent: &mut Agent,
-        mode: ActionMode,
+        acting: Acting,
         rng: &mut ChaCha8Rng,
     ) -> Result<Round, RunError> {
         let starts = vec![Start::Fresh; self.envs.len()];
-        self.round_from(agent, mode, rng, &starts)
+        self.round_from(agent, acting, rng, &starts)
     }
 
     /// Runs one episode in every environment, environment `i` starting as `starts[i]` says.
     pub fn round_from(
         &mut self,
         agent: &mut Agent,
-        mode: ActionMode,
+        acting: Acting,
         rng: &mut ChaCha8Rng,
         starts: &[Start],
     ) -> Result<Round, RunError> {
@@ -157,7 +159,12 @@ impl Rollouts {
                     spec.name
                 )));
             }
-            episodes.push(Episode::start(&spec, obs).map_err(|e| RunError::Env(e.to_string()))?);
+            episodes.push(
+                Episode::start(&spec, obs).map_err(|source| RunError::Episode {
+                    env: spec.name.clone(),
+                    source,
+                })?,
+            );
         }
         self.explorers.iter_mut().for_each(Explorer::reset);
         let mut active: Vec<usize> = (0..n).collect();
@@ -172,7 +179,7 @@ impl Rollouts {
             }
             self.actions.resize(rows * act_len, 0.0);
             self.q.resize(rows, 0.0);
-            if mode == ActionMode::Random {
+            if acting == Acting::Random {
                 for (j, &i) in active.iter().enumerate() {
                     self.explorers[i]
                         .random_action(rng, &mut self.actions[j * act_len..(j + 1) * act_len]);
@@ -187,7 +194,7 @@ impl Rollouts {
                 );
                 q_sum += self.q.iter().map(|v| *v as f64).sum::<f64>();
                 q_count += rows;
-                if mode == ActionMode::Explore {
+                if acting == Acting::Explore {
                     for (j, &i) in active.iter().enumerate() {
                         self.explorers[i]
                             .explore(rng, &mut self.actions[j * act_len..(j + 1) * act_len]);
@@ -197,13 +204,13 @@ impl Rollouts {
             // Step the active environments (in parallel when allowed; each env is independent,
             // so the result does not depend on the schedule).
             let actions = &self.actions;
-            let mut jobs: Vec<(usize, &mut Box<dyn Env>)> = self
+            let mut jobs: Vec<(usize, &mut RunEnv)> = self
                 .envs
                 .iter_mut()
                 .enumerate()
                 .filter(|(i, _)| active.contains(i))
                 .collect();
-            let step_one = |(j, (_, env)): (usize, &mut (usize, &mut Box<dyn Env>))| {
+            let step_one = |(j, (_, env)): (usize, &mut (usize, &mut RunEnv))| {
                 env.step(&actions[j * act_len..(j + 1) * act_len])
             };
             let steps: Vec<herd_core::Step> = if self.parallel && rows > 1 {
@@ -222,7 +229,10 @@ impl Rollouts {
                 let action = &self.actions[j * act_len..(j + 1) * act_len];
                 episodes[i]
                     .push(&current[i].desired_goal, action, &step)
-                    .map_err(|e| RunError::Env(e.to_string()))?;
+                    .map_err(|source| RunError::Episode {
+                        env: spec.name.clone(),
+                        source,
+                    })?;
                 let done = step.done();
                 current[i] = step.obs;
                 if !done {

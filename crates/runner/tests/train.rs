@@ -118,8 +118,8 @@ fn checkpoint_for_another_network_is_refused_naming_file_and_tensor() {
         &wide,
         &dir.path().join("wide"),
         &RunOptions {
-            progress: false,
             init_from: Some(ckpt.clone()),
+            ..RunOptions::default()
         },
     )
     .expect_err("a mismatched checkpoint must be refused")

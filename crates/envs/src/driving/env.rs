@@ -6,6 +6,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::track::TrackGeometry;
 use crate::EnvError;
+use crate::state::{EnvState, check_values};
 
 /// Number of range finders (TORCS's `track` sensors), spread over ±90° every 10°.
 pub const RANGE_FINDERS: usize = 19;
@@ -251,6 +252,61 @@ impl DrivingTrack {
     }
     pub fn steps(&self) -> usize {
         self.steps
+    }
+
+    /// The whole state: generator, values `[x, y, heading, speed, slip_angle, yaw_rate,
+    /// steer_angle, last_s, progress]`, steps.
+    pub fn export_state(&self) -> EnvState {
+        let c = &self.car;
+        EnvState {
+            rng: self.rng.clone(),
+            values: vec![
+                c.x,
+                c.y,
+                c.heading,
+                c.speed,
+                c.slip_angle,
+                c.yaw_rate,
+                c.steer_angle,
+                self.last_s,
+                self.progress,
+            ],
+            steps: self.steps,
+        }
+    }
+
+    /// Restores a state of [`DrivingTrack::export_state`] (finite values, a speed that is not
+    /// negative, `steps` within `max_steps`).
+    pub fn import_state(&mut self, state: &EnvState) -> Result<(), EnvError> {
+        check_values("driving_track", state, 9)?;
+        let v = &state.values;
+        let invalid = |reason: String| EnvError::InvalidState {
+            env: "driving_track",
+            reason,
+        };
+        if v[3] < 0.0 {
+            return Err(invalid(format!("speed {} is negative", v[3])));
+        }
+        if state.steps > self.config.max_steps {
+            return Err(invalid(format!(
+                "steps {} exceed max_steps {}",
+                state.steps, self.config.max_steps
+            )));
+        }
+        self.rng = state.rng.clone();
+        self.car = CarState {
+            x: v[0],
+            y: v[1],
+            heading: v[2],
+            speed: v[3],
+            slip_angle: v[4],
+            yaw_rate: v[5],
+            steer_angle: v[6],
+        };
+        self.last_s = v[7];
+        self.progress = v[8];
+        self.steps = state.steps;
+        Ok(())
     }
 
     /// Places the car (tests, resets to recorded states); restarts the step count and progress.

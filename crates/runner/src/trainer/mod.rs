@@ -1,0 +1,569 @@
+//! The training loop of the HER reference (Andrychowicz et al. 2017, appendix; `her/train.py`
+//! of OpenAI baselines) as a [`Trainer`] whose whole state is in its fields: epochs of
+//! `n_cycles` cycles; a cycle collects `rollouts_per_env` episodes from each of `n_envs`
+//! environments ([`Trainer::collect`]), runs `n_batches` updates and one target update
+//! ([`Trainer::update_cycle`]); each epoch ends with `n_test_rollouts` deterministic test
+//! episodes ([`Trainer::test`]) and a log row, checkpoints and a plot
+//! ([`Trainer::end_epoch`]).
+//!
+//! Data-parallel workers exchange data through the trainer's [`Collective`]: parameters are
+//! broadcast from rank 0 at the start, gradients averaged inside every update, normaliser
+//! sums and test figures summed, failures agreed on so that every worker stops together;
+//! only rank 0 writes files. With [`SingleProcess`] every exchange is the identity.
+
+mod stats;
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use herd_buffers::{
+    BatchSource, HerConfig, IntegratedConfig, IntegratedReplay, MixProportions, ReplayBuffer,
+    relabelled_transitions,
+};
+use herd_core::{Batch, Env, Episode, GoalReward};
+use herd_learner::{BehaviourCloning, Normalizer, SupervisedCritic, TensorData};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use crate::RunError;
+use crate::agent::Agent;
+use crate::checkpoint::{self, CheckpointMeta};
+use crate::collective::{Collective, SingleProcess};
+use crate::config::{DemoSettings, TrainConfig};
+use crate::demos::Demos;
+use crate::envs::TEST_SEED_OFFSET;
+use crate::log::EpochRow;
+use crate::rollout::{Acting, Rollouts, Start};
+use crate::train::{RunOptions, TrainSummary, build_rollouts, her_config};
+
+pub use stats::{EpisodeSums, EpochSums, TestOutcome, UpdateMeans};
+
+/// Where the run is: the epoch and cycle to run next and what has been done so far.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Counters {
+    pub epoch: usize,
+    /// Next cycle within `epoch` (0 at an epoch's start).
+    pub cycle: usize,
+    pub env_steps: u64,
+    pub episodes: u64,
+    pub updates: u64,
+}
+
+/// The training run: every value that decides what happens next is a field.
+pub struct Trainer {
+    config: TrainConfig,
+    run_dir: PathBuf,
+    options: RunOptions,
+    collective: Box<dyn Collective>,
+    agent: Agent,
+    /// Training and test environments with their exploration state.
+    rollouts: Rollouts,
+    tests: Rollouts,
+    source: BatchSource,
+    /// The demonstrations, kept for resets to demo states.
+    demos: Option<(DemoSettings, Demos)>,
+    her: HerConfig,
+    reward: Option<Box<dyn GoalReward>>,
+    /// The run's one generator: starts, exploration, relabelling, batches, test episodes.
+    rng: ChaCha8Rng,
+    batch: Batch,
+    counters: Counters,
+    epoch_sums: EpochSums,
+    /// Best test success so far (`None` until an epoch measured one).
+    best: Option<f64>,
+    /// `progress.csv` so far, header included.
+    log: String,
+    last_row: Option<EpochRow>,
+    last_good: String,
+    /// Wall time of earlier sessions of this run, and the start of this one.
+    wall_before: f64,
+    started: Instant,
+}
+
+impl Trainer {
+    /// A new run of `config` in `run_dir` (nothing is written yet), for the worker
+    /// `collective.rank()` of `collective.size()`.
+    pub fn new(
+        config: &TrainConfig,
+        run_dir: &Path,
+        options: &RunOptions,
+        mut collective: Box<dyn Collective>,
+    ) -> Result<Self, RunError> {
+        let t = &config.training;
+        let seed = if options.same_seed_on_every_rank {
+            t.seed
+        } else {
+            t.seed.wrapping_add(collective.rank() as u64)
+        };
+        let mut rollouts = build_rollouts(config, t.n_envs, seed)?;
+        let tests = build_rollouts(
+            config,
+            t.n_test_rollouts.max(1),
+            seed.wrapping_add(TEST_SEED_OFFSET),
+        )?;
+        let spec = rollouts.spec().clone();
+        let reward = rollouts.envs_mut()[0].goal_reward();
+        let her = her_config(config);
+        let mut agent = Agent::new(&config.algo, &spec, t.batch_size, t.threads, seed)?;
+        if let Some(init) = &options.init_from {
+            let ckpt = checkpoint::load(init)?;
+            agent
+                .import_tensors(&ckpt.tensors)
+                .map_err(|e| RunError::Checkpoint {
+                    file: init.clone(),
+                    message: e.to_string(),
+                })?;
+        }
+        broadcast_parameters(&mut agent, collective.as_mut())?;
+        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x6865_7264);
+        let demos = match &config.demos {
+            Some(settings) => {
+                let demos = Demos::load(settings, &config.env, &spec)?;
+                agent.configure_demos(
+                    settings.behaviour_cloning.map(|b| BehaviourCloning {
+                        lambda1: b.lambda1,
+                        lambda2: b.lambda2,
+                        q_filter: b.q_filter,
+                    }),
+                    settings.supervised_critic.map(|z| SupervisedCritic {
+                        epsilon: z.epsilon,
+                        margin: z.margin,
+                        lambda: z.lambda,
+                    }),
+                )?;
+                // The reference feeds demo data to the normaliser too.
+                feed_normalizers(
+                    &mut agent,
+                    collective.as_mut(),
+                    &demos.episodes,
+                    &her,
+                    reward.as_deref(),
+                    &mut rng,
+                )?;
+                Some((settings.clone(), demos))
+            }
+            None => None,
+        };
+        let source = batch_source(config, &run_dir.join("config.toml"), &spec, demos.as_ref())?;
+        let batch = source.new_batch(t.batch_size);
+        let mut log = EpochRow::header();
+        log.push('\n');
+        Ok(Trainer {
+            config: config.clone(),
+            run_dir: run_dir.to_path_buf(),
+            options: options.clone(),
+            collective,
+            agent,
+            rollouts,
+            tests,
+            source,
+            demos,
+            her,
+            reward,
+            rng,
+            batch,
+            counters: Counters::default(),
+            epoch_sums: EpochSums::default(),
+            best: None,
+            log,
+            last_row: None,
+            last_good: String::from("none yet"),
+            wall_before: 0.0,
+            started: Instant::now(),
+        })
+    }
+
+    /// A new run in one process.
+    pub fn single(
+        config: &TrainConfig,
+        run_dir: &Path,
+        options: &RunOptions,
+    ) -> Result<Self, RunError> {
+        Self::new(config, run_dir, options, Box::new(SingleProcess))
+    }
+
+    pub fn counters(&self) -> Counters {
+        self.counters
+    }
+
+    /// Whether this worker writes the run's files (rank 0).
+    fn writes_files(&self) -> bool {
+        self.collective.rank() == 0
+    }
+
+    /// Runs the remaining epochs and returns the summary.
+    pub fn run(&mut self) -> Result<TrainSummary, RunError> {
+        let t = self.config.training.clone();
+        let bar = progress_bar(&self.options, (t.n_epochs * t.n_cycles) as u64);
+        bar.set_position((self.counters.epoch * t.n_cycles + self.counters.cycle) as u64);
+        while self.counters.epoch < t.n_epochs {
+            while self.counters.cycle < t.n_cycles {
+                for _ in 0..t.rollouts_per_env {
+                    self.collect()?;
+                }
+                self.update_cycle()?;
+                self.counters.cycle += 1;
+                bar.inc(1);
+            }
+            let test = self.test()?;
+            let row = self.end_epoch(&test)?;
+            bar.set_message(format!(
+                "epoch {}: test success {:.2}, return {:.1}",
+                row.epoch, row.test_success, row.test_return
+            ));
+        }
+        bar.finish();
+        Ok(self.summary())
+    }
+
+    /// One round of training episodes (one per environment): exploration (or uniform random
+    /// actions during warm-up), starts at demo states as often as `demos.reset_fraction`
+    /// says, the normaliser fed with the new episodes, the episodes stored.
+    pub fn collect(&mut self) -> Result<(), RunError> {
+        let acting = if self.counters.env_steps < self.config.exploration.warmup_steps {
+            Acting::Random
+        } else {
+            Acting::Explore
+        };
+        let starts: Vec<Start> = match &self.demos {
+            Some((s, d)) if s.reset_fraction > 0.0 => (0..self.rollouts.len())
+                .map(|_| d.draw_start(s.reset_fraction, &mut self.rng))
+                .collect(),
+            _ => vec![Start::Fresh; self.rollouts.len()],
+        };
+        let round = self
+            .rollouts
+            .round_from(&mut self.agent, acting, &mut self.rng, &starts);
+        let round = self.agreed(round)?;
+        let sums = &mut self.epoch_sums.train;
+        for e in &round.episodes {
+            self.counters.env_steps += e.len() as u64;
+            self.counters.episodes += 1;
+            sums.success += e.success() as u8 as f64;
+            sums.ret += e.episode_return() as f64;
+            sums.n += 1;
+        }
+        feed_normalizers(
+            &mut self.agent,
+            self.collective.as_mut(),
+            &round.episodes,
+            &self.her,
+            self.reward.as_deref(),
+            &mut self.rng,
+        )?;
+        for e in round.episodes {
+            self.source.store_episode(e)?;
+        }
+        Ok(())
+    }
+
+    /// `n_batches` updates on batches of the run's composition, then the target update; skipped
+    /// until the own replay holds a batch and the warm-up is over.
+    pub fn update_cycle(&mut self) -> Result<(), RunError> {
+        let (batch_size, n_batches) = (
+            self.config.training.batch_size,
+            self.config.training.n_batches,
+        );
+        let ready = self.source.len_transitions() >= batch_size
+            && self.counters.env_steps >= self.config.exploration.warmup_steps;
+        if !ready {
+            return Ok(());
+        }
+        // Zuo et al.: the supervised critic loss is active for the first xi episodes.
+        let supervised = self
+            .demos
+            .as_ref()
+            .and_then(|(s, _)| s.supervised_critic)
+            .is_some_and(|z| self.counters.episodes < z.xi_episodes);
+        for _ in 0..n_batches {
+            self.source.sample_into(
+                &mut self.rng,
+                batch_size,
+                &self.her,
+                self.reward.as_deref(),
+                &mut self.batch,
+            )?;
+            let stats = self
+                .agent
+                .update_synced(&self.batch, supervised, self.collective.as_mut())
+                .map_err(|source| RunError::NonFinite {
+                    epoch: self.counters.epoch,
+                    cycle: self.counters.cycle,
+                    source,
+                    last_good: self.last_good.clone(),
+                });
+            let stats = self.agreed(stats)?;
+            self.epoch_sums.updates.add(&stats);
+            self.counters.updates += 1;
+        }
+        self.agent.end_of_cycle();
+        Ok(())
+    }
+
+    /// `n_test_rollouts` deterministic episodes, their figures summed over every worker.
+    pub fn test(&mut self) -> Result<TestOutcome, RunError> {
+        let wanted = self.config.training.n_test_rollouts;
+        let mut out = TestOutcome::default();
+        let mut n = 0usize;
+        while n < wanted {
+            let round = self
+                .tests
+                .round(&mut self.agent, Acting::Deterministic, &mut self.rng);
+            let round = self.agreed(round)?;
+            out.q += round.mean_q;
+            out.rounds += 1.0;
+            for e in round.episodes.iter().take(wanted - n) {
+                out.success += e.success() as u8 as f64;
+                out.ret += e.episode_return() as f64;
+                n += 1;
+            }
+        }
+        out.n = n as f64;
+        let mut sums = [out.success, out.ret, out.n, out.q, out.rounds];
+        self.collective.sum_f64(&mut sums);
+        let [success, ret, n, q, rounds] = sums;
+        Ok(TestOutcome {
+            success,
+            ret,
+            n,
+            q,
+            rounds,
+        })
+    }
+
+    /// The epoch's log row, then (rank 0) its checkpoints, `progress.csv` and the plot;
+    /// moves the counters to the next epoch.
+    pub fn end_epoch(&mut self, test: &TestOutcome) -> Result<EpochRow, RunError> {
+        let sums = std::mem::take(&mut self.epoch_sums);
+        let u = &sums.updates;
+        let c = self.counters;
+        let row = EpochRow {
+            epoch: c.epoch,
+            env_steps: c.env_steps,
+            episodes: c.episodes,
+            updates: c.updates,
+            wall_s: self.wall_s(),
+            test_success: test.success_rate().unwrap_or(0.0),
+            test_return: test.mean_return().unwrap_or(0.0),
+            train_success: sums.train.success_rate().unwrap_or(0.0),
+            train_return: sums.train.mean_return().unwrap_or(0.0),
+            mean_q: u.mean_of(u.q).unwrap_or(0.0),
+            critic_loss: u.mean_of(u.critic).unwrap_or(0.0),
+            actor_loss: UpdateMeans::mean(u.actor),
+            bc_loss: UpdateMeans::mean(u.bc),
+            q_filter_accept: UpdateMeans::mean(u.qf),
+            supervised_loss: UpdateMeans::mean(u.sup),
+            test_mean_q: test.mean_q().unwrap_or(0.0),
+        };
+        self.log.push_str(&row.to_csv());
+        self.log.push('\n');
+        let improved = self.best.is_none_or(|b| row.test_success >= b);
+        if improved {
+            self.best = Some(row.test_success);
+        }
+        if self.writes_files() {
+            self.write_epoch_files(&row, improved)?;
+        }
+        self.counters.epoch += 1;
+        self.counters.cycle = 0;
+        self.last_row = Some(row);
+        Ok(row)
+    }
+
+    /// Rank 0's files of an epoch.
+    fn write_epoch_files(&mut self, row: &EpochRow, improved: bool) -> Result<(), RunError> {
+        let config_toml = self.config.to_toml();
+        checkpoint::write_atomic(&self.run_dir.join("progress.csv"), self.log.as_bytes())?;
+        let meta = CheckpointMeta {
+            format: checkpoint::FORMAT.into(),
+            config: config_toml,
+            epoch: row.epoch,
+            env_steps: row.env_steps,
+            test_success: row.test_success,
+        };
+        let tensors = self.agent.export_tensors();
+        let latest = self.run_dir.join("latest.safetensors");
+        checkpoint::save(&latest, &tensors, &meta)?;
+        if improved {
+            checkpoint::save(&self.run_dir.join("best.safetensors"), &tensors, &meta)?;
+        }
+        if row.epoch.is_multiple_of(self.config.training.save_every) {
+            checkpoint::save(
+                &self
+                    .run_dir
+                    .join(format!("epoch_{:04}.safetensors", row.epoch)),
+                &tensors,
+                &meta,
+            )?;
+        }
+        self.last_good = latest.display().to_string();
+        if let Ok(table) = crate::log::ProgressTable::parse(&self.log) {
+            let file = self.run_dir.join("learning_curve.png");
+            crate::plot::learning_curves(&table, &file, &self.rollouts.spec().name)?;
+        }
+        Ok(())
+    }
+
+    fn wall_s(&self) -> f64 {
+        self.wall_before + self.started.elapsed().as_secs_f64()
+    }
+
+    /// The summary of the run so far.
+    pub fn summary(&self) -> TrainSummary {
+        let last = self.last_row.unwrap_or_default();
+        TrainSummary {
+            success_rate: last.test_success,
+            mean_return: last.test_return,
+            best_success_rate: self.best.unwrap_or(0.0).max(0.0),
+            epochs: self.counters.epoch,
+            episodes: self.counters.episodes,
+            env_steps: self.counters.env_steps,
+            updates: self.counters.updates,
+            wall_s: self.wall_s(),
+            run_dir: self.run_dir.clone(),
+        }
+    }
+
+    /// Every worker learns whether every worker could go on: this worker's own error is
+    /// returned as it is; a failure of another worker stops this one too.
+    fn agreed<T>(&mut self, local: Result<T, RunError>) -> Result<T, RunError> {
+        let outcome = local.as_ref().map(|_| ()).map_err(ToString::to_string);
+        let agreed = self.collective.agree(outcome);
+        let value = local?;
+        agreed.map_err(RunError::Worker)?;
+        Ok(value)
+    }
+}
+
+/// The composition of the run's batches: Zuo et al.'s integrated replay when configured,
+/// else the own replay plus `demo_batch_size` demo rows (default `batch_size / 8`) when there
+/// are demos, else the own replay alone. Errors name `config_file`, the run's copy of the
+/// config.
+fn batch_source(
+    config: &TrainConfig,
+    config_file: &Path,
+    spec: &herd_core::EnvSpec,
+    demos: Option<&(DemoSettings, Demos)>,
+) -> Result<BatchSource, RunError> {
+    let t = &config.training;
+    let replay = ReplayBuffer::for_spec(spec, t.buffer_size)?;
+    let Some((settings, d)) = demos else {
+        return Ok(BatchSource::Replay(replay));
+    };
+    let Some(integrated) = settings.integrated_replay else {
+        return Ok(BatchSource::WithDemos {
+            replay,
+            demo: d.buffer.clone(),
+            demo_rows: settings.demo_batch_size.unwrap_or(t.batch_size / 8),
+        });
+    };
+    let bad = |source| RunError::ConfigField {
+        file: config_file.to_path_buf(),
+        field: "demos.integrated_replay",
+        source,
+    };
+    let mix =
+        MixProportions::new(integrated.replay, integrated.demo, integrated.good).map_err(bad)?;
+    let demo_transitions: usize = d.episodes.iter().map(Episode::len).sum();
+    let sizes = IntegratedConfig {
+        replay_capacity: t.buffer_size,
+        demo_capacity: demo_transitions.max(1),
+        good_capacity: (t.buffer_size / 10).max(1),
+        best_capacity: (t.buffer_size / 10).max(1),
+        reward_threshold: integrated.reward_threshold,
+    };
+    let mut replay = IntegratedReplay::new(
+        sizes,
+        spec.observation_dim,
+        spec.goal_dim,
+        spec.action.slice_len(),
+    )?;
+    for e in &d.episodes {
+        replay.store_demo_episode(e.clone())?;
+    }
+    Ok(BatchSource::Integrated {
+        replay: Box::new(replay),
+        mix,
+    })
+}
+
+/// Feeds the normalisers as the reference does: HER-relabelled transitions sampled from the
+/// new episodes (as many as they hold), summed over every worker, then the statistics
+/// recomputed. In one process the rows go straight into the running sums (the order of the
+/// additions decides the bits of the sums).
+fn feed_normalizers(
+    agent: &mut Agent,
+    collective: &mut dyn Collective,
+    episodes: &[Episode],
+    her: &HerConfig,
+    reward: Option<&dyn GoalReward>,
+    rng: &mut ChaCha8Rng,
+) -> Result<(), RunError> {
+    let batch = relabelled_transitions(episodes, her, reward, rng)?;
+    let (obs_norm, goal_norm) = agent.normalizers_mut();
+    if collective.size() == 1 {
+        obs_norm.update(&batch.observations);
+        goal_norm.update(&batch.desired_goals);
+    } else {
+        for (norm, rows) in [
+            (&mut *obs_norm, &batch.observations),
+            (&mut *goal_norm, &batch.desired_goals),
+        ] {
+            let mut local = Normalizer::new(
+                norm.size(),
+                norm.norm_eps,
+                norm.norm_clip,
+                norm.clip_raw,
+                norm.enabled,
+            );
+            local.update(rows);
+            let stats = local.stats();
+            let mut sums: Vec<f64> = stats.sum.iter().chain(&stats.sumsq).copied().collect();
+            sums.push(stats.count);
+            collective.sum_f64(&mut sums);
+            let size = norm.size();
+            norm.merge(&herd_learner::NormalizerStats {
+                sum: sums[..size].to_vec(),
+                sumsq: sums[size..2 * size].to_vec(),
+                count: sums[2 * size],
+            });
+        }
+    }
+    obs_norm.recompute_stats();
+    goal_norm.recompute_stats();
+    Ok(())
+}
+
+/// Every worker starts from rank 0's parameters (and optimiser moments).
+fn broadcast_parameters(
+    agent: &mut Agent,
+    collective: &mut dyn Collective,
+) -> Result<(), RunError> {
+    let mut tensors = agent.export_tensors();
+    for tensor in tensors.values_mut() {
+        if let TensorData::F32(values) = &mut tensor.data {
+            collective.broadcast_f32(values);
+        }
+    }
+    agent.import_tensors(&tensors)?;
+    Ok(())
+}
+
+fn progress_bar(options: &RunOptions, cycles: u64) -> ProgressBar {
+    let bar = ProgressBar::with_draw_target(
+        Some(cycles),
+        if options.progress {
+            ProgressDrawTarget::stderr()
+        } else {
+            ProgressDrawTarget::hidden()
+        },
+    );
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} cycles ({per_sec}, ETA {eta}) {msg}",
+        )
+        .expect("valid template"),
+    );
+    bar
+}
