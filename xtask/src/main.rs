@@ -7,14 +7,16 @@
 //! demo generation, benchmarks) runs in-process. One module per command.
 //!
 //! It may depend on any herd crate; nothing depends on it. It is the only crate that uses
-//! `anyhow` and `clap`. Limitations: one process; long jobs are interrupted by Ctrl-C without
-//! a final summary (checkpoints written so far stay valid, they are written atomically).
+//! `anyhow` and `clap`. Ctrl-C or SIGTERM stops `train` after its current cycle with its state
+//! saved (exit 130, the resume command printed); a second one exits at once. Limitations: one
+//! process; other commands stop at once on Ctrl-C (their files are written atomically).
 
 mod bench;
 mod eval;
 mod gen_demos;
 mod inspect;
 mod report;
+mod signals;
 mod train;
 
 use anyhow::Result;
@@ -53,15 +55,16 @@ enum Command {
 }
 
 fn main() {
-    if let Err(e) = run(Cli::parse()) {
+    let stop = signals::install();
+    if let Err(e) = run(Cli::parse(), stop) {
         eprintln!("error: {e:#}");
         std::process::exit(1);
     }
 }
 
-fn run(cli: Cli) -> Result<()> {
+fn run(cli: Cli, stop: std::sync::Arc<std::sync::atomic::AtomicBool>) -> Result<()> {
     match cli.command {
-        Command::Train(args) => train::run(args),
+        Command::Train(args) => train::run(args, stop),
         Command::GenDemos(args) => gen_demos::run(args),
         Command::Inspect(args) => inspect::run(args),
         Command::Eval(args) => eval::run(args),

@@ -5,7 +5,11 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::Args;
 use herd_runner::config::{TrainConfig, default_run_dir};
-use herd_runner::train::RunOptions;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+use herd_runner::RunError;
+use herd_runner::train::{Hook, RunOptions};
 
 /// Arguments of `cargo xtask train`.
 #[derive(Args)]
@@ -16,9 +20,17 @@ pub struct TrainArgs {
     /// Seed (overrides `training.seed`).
     #[arg(long)]
     seed: Option<u64>,
-    /// Run directory [runs/<config>-s<seed>].
+    /// Run directory [runs/<config>-s<seed>]. One that holds a run needs --resume or
+    /// --overwrite.
     #[arg(long)]
     run_dir: Option<PathBuf>,
+    /// Continue the run in this directory from its state (config read from it; --epochs may
+    /// change the number of epochs, any other change is refused naming the field).
+    #[arg(long, conflicts_with_all = ["run_dir", "overwrite", "init_from"])]
+    resume: Option<PathBuf>,
+    /// Replace the run in --run-dir: its files are removed first.
+    #[arg(long)]
+    overwrite: bool,
     /// Start from this checkpoint's weights, optimiser and normaliser.
     #[arg(long)]
     init_from: Option<PathBuf>,
@@ -96,19 +108,48 @@ fn ensure_demos(cfg: &TrainConfig, json: bool) -> Result<()> {
     Ok(())
 }
 
+/// Test-only: `HERD_TEST_PAUSE_AT=<point>:<n>` pauses the run the `n`-th time it reaches
+/// the named point of the loop (see `herd_runner::train::Hook`), printing
+/// `herd-test: paused at <point>` on stderr, until a stop is requested (Ctrl-C) or the
+/// process is killed. The kill and Ctrl-C tests of `xtask/tests` use it; nothing else may.
+fn test_pause_hook(stop: Arc<AtomicBool>) -> Result<Hook> {
+    let Ok(spec) = std::env::var("HERD_TEST_PAUSE_AT") else {
+        return Ok(Hook::default());
+    };
+    let (point, n) = spec
+        .rsplit_once(':')
+        .and_then(|(p, n)| Some((p.to_string(), n.parse::<usize>().ok()?)))
+        .context("HERD_TEST_PAUSE_AT must be <point>:<n>")?;
+    let seen = AtomicUsize::new(0);
+    Ok(Hook::new(Arc::new(move |at: &str| {
+        if at == point && seen.fetch_add(1, Ordering::SeqCst) + 1 == n {
+            eprintln!("herd-test: paused at {at}");
+            while !stop.load(Ordering::SeqCst) {
+                std::thread::sleep(std::time::Duration::from_millis(10));
+            }
+        }
+    })))
+}
+
 /// Runs `cargo xtask train`.
-pub fn run(args: TrainArgs) -> Result<()> {
+pub fn run(args: TrainArgs, stop: Arc<AtomicBool>) -> Result<()> {
     let TrainArgs {
         config,
         seed,
         run_dir,
+        resume,
+        overwrite,
         init_from,
         epochs,
         threads,
         json,
     } = args;
-    let default_job = config.is_none();
-    let config = config.unwrap_or_else(|| PathBuf::from(DEFAULT_CONFIG));
+    let default_job = config.is_none() && resume.is_none();
+    let config = match (&config, &resume) {
+        (Some(c), _) => c.clone(),
+        (None, Some(dir)) => dir.join("config.toml"),
+        (None, None) => PathBuf::from(DEFAULT_CONFIG),
+    };
     let mut cfg = TrainConfig::load(&config)?;
     if let Some(seed) = seed {
         cfg.training.seed = seed;
@@ -121,17 +162,41 @@ pub fn run(args: TrainArgs) -> Result<()> {
         cfg.training.threads = threads;
     }
     ensure_demos(&cfg, json)?;
-    let run_dir = run_dir.unwrap_or_else(|| default_run_dir(&config, cfg.training.seed));
-    let summary = herd_runner::train::train(
-        &cfg,
-        &run_dir,
-        &RunOptions {
-            progress: !json,
-            init_from,
-            ..RunOptions::default()
-        },
-    )
-    .with_context(|| format!("training {}", config.display()))?;
+    let run_dir = resume
+        .clone()
+        .or(run_dir)
+        .unwrap_or_else(|| default_run_dir(&config, cfg.training.seed));
+    crate::signals::watch_run_dir(&run_dir);
+    let options = RunOptions {
+        progress: !json,
+        init_from,
+        overwrite,
+        hook: test_pause_hook(stop.clone())?,
+        stop: Some(stop),
+        ..RunOptions::default()
+    };
+    let result = match &resume {
+        Some(dir) => herd_runner::train::resume(&cfg, dir, &options),
+        None => herd_runner::train::train(&cfg, &run_dir, &options),
+    };
+    let summary = match result {
+        Err(RunError::Interrupted {
+            epoch,
+            cycle,
+            state,
+        }) => {
+            eprintln!(
+                "stopped after epoch {epoch} cycle {cycle}; state saved in {}",
+                state.display()
+            );
+            println!(
+                "resume with: cargo xtask train --resume {}",
+                run_dir.display()
+            );
+            std::process::exit(130);
+        }
+        other => other.with_context(|| format!("training {}", config.display()))?,
+    };
     if json && !default_job {
         println!("{}", serde_json::to_string(&summary)?);
     } else if !json {

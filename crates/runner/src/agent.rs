@@ -274,6 +274,25 @@ impl Explorer {
         }
     }
 
+    /// The noise process's state (OU; zeros for the other kinds).
+    pub fn noise_state(&self) -> &[f32] {
+        &self.ou_state
+    }
+
+    /// Restores a state of [`Explorer::noise_state`]; it must have one finite value per
+    /// action entry.
+    pub fn set_noise_state(&mut self, state: &[f32]) -> Result<(), String> {
+        if state.len() != self.ou_state.len() || state.iter().any(|v| !v.is_finite()) {
+            return Err(format!(
+                "noise state of {} values, expected {} finite values",
+                state.len(),
+                self.ou_state.len()
+            ));
+        }
+        self.ou_state.copy_from_slice(state);
+        Ok(())
+    }
+
     /// Resets the noise process at the start of an episode.
     pub fn reset(&mut self) {
         self.ou_state.fill(0.0);

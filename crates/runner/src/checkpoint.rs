@@ -26,23 +26,78 @@ pub struct CheckpointMeta {
     pub test_success: f64,
 }
 
-/// Writes `path` atomically.
+/// How atomic writes put bytes into their temporary file: the file system (the default), or
+/// a function given by a test to inject failures (a full disk, a read-only directory).
+#[derive(Clone, Default)]
+pub struct FileWriter(Option<std::sync::Arc<WriteFn>>);
+
+/// A replacement for writing `bytes` to a new file at `path`.
+pub type WriteFn = dyn Fn(&Path, &[u8]) -> std::io::Result<()> + Send + Sync;
+
+impl std::fmt::Debug for FileWriter {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(if self.0.is_some() {
+            "FileWriter(custom)"
+        } else {
+            "FileWriter(files)"
+        })
+    }
+}
+
+impl FileWriter {
+    /// Writes through `write` instead of the file system.
+    pub fn custom(write: std::sync::Arc<WriteFn>) -> Self {
+        FileWriter(Some(write))
+    }
+
+    fn write(&self, path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+        match &self.0 {
+            Some(write) => write(path, bytes),
+            None => {
+                use std::io::Write;
+                let mut f = std::fs::File::create(path)?;
+                f.write_all(bytes)?;
+                f.sync_all()
+            }
+        }
+    }
+}
+
+/// The temporary name of an atomic write of `path` (`latest.safetensors.tmp`).
+pub fn temporary_path(path: &Path) -> PathBuf {
+    let mut name = path.file_name().unwrap_or_default().to_os_string();
+    name.push(".tmp");
+    path.with_file_name(name)
+}
+
+/// Writes `path` atomically: a temporary file beside it, then a rename.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), RunError> {
+    write_atomic_with(path, bytes, &FileWriter::default(), &|| {})
+}
+
+/// [`write_atomic`] through `writer`, calling `before_rename` between the complete temporary
+/// file and the rename. On a failure the temporary file is removed and `path` is left as it
+/// was; the error names `path`.
+pub fn write_atomic_with(
+    path: &Path,
+    bytes: &[u8],
+    writer: &FileWriter,
+    before_rename: &dyn Fn(),
+) -> Result<(), RunError> {
     let io = |e: std::io::Error| RunError::Io {
         path: path.to_path_buf(),
         message: e.to_string(),
     };
-    let tmp = path.with_extension(format!(
-        "{}.tmp",
-        path.extension().and_then(|e| e.to_str()).unwrap_or("")
-    ));
-    {
-        use std::io::Write;
-        let mut f = std::fs::File::create(&tmp).map_err(io)?;
-        f.write_all(bytes).map_err(io)?;
-        f.sync_all().map_err(io)?;
+    let tmp = temporary_path(path);
+    if let Err(e) = writer.write(&tmp, bytes) {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(io(e));
     }
-    std::fs::rename(&tmp, path).map_err(io)
+    before_rename();
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        io(e)
+    })
 }
 
 /// Serialises tensors and metadata (deterministic bytes: sorted names, one metadata key).
@@ -79,11 +134,21 @@ pub fn to_bytes(tensors: &TensorMap, meta: &CheckpointMeta) -> Result<Vec<u8>, S
 
 /// Writes a checkpoint atomically.
 pub fn save(path: &Path, tensors: &TensorMap, meta: &CheckpointMeta) -> Result<(), RunError> {
+    save_with(path, tensors, meta, &FileWriter::default())
+}
+
+/// [`save`] through `writer`.
+pub fn save_with(
+    path: &Path,
+    tensors: &TensorMap,
+    meta: &CheckpointMeta,
+    writer: &FileWriter,
+) -> Result<(), RunError> {
     let bytes = to_bytes(tensors, meta).map_err(|message| RunError::Checkpoint {
         file: path.to_path_buf(),
         message,
     })?;
-    write_atomic(path, &bytes)
+    write_atomic_with(path, &bytes, writer, &|| {})
 }
 
 /// A loaded checkpoint.

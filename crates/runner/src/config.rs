@@ -391,6 +391,10 @@ pub struct Training {
     /// A checkpoint every `save_every` epochs besides `latest` and `best` [5] (reference).
     #[serde(default = "default_save_every")]
     pub save_every: usize,
+    /// The resume state (`state.herd`) is written every `state_every` epochs [1]; 0 writes
+    /// it only at the start and when the run is stopped.
+    #[serde(default = "one")]
+    pub state_every: usize,
 }
 
 impl Default for Training {

@@ -59,6 +59,31 @@ pub enum RunError {
     /// A demo or recording file (the message names it).
     #[error("{0}")]
     Record(#[from] herd_record::RecordError),
+    /// A resume state file that cannot be used.
+    #[error("state {file}: {message}")]
+    State { file: PathBuf, message: String },
+    /// A run directory that already holds a run, without `--resume` or `--overwrite`.
+    #[error(
+        "{run_dir} already holds a run ({found}); continue it with --resume or replace it with --overwrite"
+    )]
+    RunExists { run_dir: PathBuf, found: String },
+    /// A resumed run whose config differs from the run's in a field that may not change.
+    #[error(
+        "{file}: field `{field}` differs from the run being resumed ({was} -> {now}); only training.n_epochs may change"
+    )]
+    ResumeMismatch {
+        file: PathBuf,
+        field: String,
+        was: String,
+        now: String,
+    },
+    /// The run stopped on request after a complete cycle; its state is saved.
+    #[error("stopped at epoch {epoch}, cycle {cycle}; the state is saved in {state}")]
+    Interrupted {
+        epoch: usize,
+        cycle: usize,
+        state: PathBuf,
+    },
     /// Another worker of a data-parallel run failed.
     #[error("{0}")]
     Worker(#[from] crate::collective::RankFailure),

@@ -38,6 +38,14 @@ pub enum Start {
     },
 }
 
+/// What [`Rollouts`] carry from one round to the next.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RolloutsState {
+    pub envs: Vec<crate::envs::RunEnvState>,
+    pub noise: Vec<Vec<f32>>,
+    pub reseed: Vec<bool>,
+}
+
 /// Episodes of one round plus the mean Q of the chosen deterministic actions.
 pub struct Round {
     pub episodes: Vec<Episode>,
@@ -91,6 +99,38 @@ impl Rollouts {
     /// The environments (for goal rewards and recording).
     pub fn envs_mut(&mut self) -> &mut [RunEnv] {
         &mut self.envs
+    }
+
+    /// The state of every environment, its exploration noise and its reseed flag.
+    pub fn export_state(&self) -> RolloutsState {
+        RolloutsState {
+            envs: self.envs.iter().map(RunEnv::export_state).collect(),
+            noise: self
+                .explorers
+                .iter()
+                .map(|e| e.noise_state().to_vec())
+                .collect(),
+            reseed: self.reseed.clone(),
+        }
+    }
+
+    /// Restores a state of [`Rollouts::export_state`] from rollouts of the same config.
+    pub fn import_state(&mut self, state: &RolloutsState) -> Result<(), RunError> {
+        let n = self.envs.len();
+        if state.envs.len() != n || state.noise.len() != n || state.reseed.len() != n {
+            return Err(RunError::Env(format!(
+                "a saved state of {} environments does not fit {n}",
+                state.envs.len()
+            )));
+        }
+        for (env, s) in self.envs.iter_mut().zip(&state.envs) {
+            env.import_state(s)?;
+        }
+        for (explorer, s) in self.explorers.iter_mut().zip(&state.noise) {
+            explorer.set_noise_state(s).map_err(RunError::Env)?;
+        }
+        self.reseed.clone_from(&state.reseed);
+        Ok(())
     }
 
     /// Runs one episode in every environment, each from a fresh reset.

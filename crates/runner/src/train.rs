@@ -2,6 +2,8 @@
 //! of `training.threads` threads. The loop itself lives in [`crate::trainer`].
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
 
 use herd_buffers::{GoalStrategy, HerConfig};
 use herd_core::Env;
@@ -9,7 +11,7 @@ use serde::Serialize;
 
 use crate::RunError;
 use crate::agent::Explorer;
-use crate::checkpoint;
+use crate::checkpoint::{self, FileWriter};
 use crate::config::{Strategy, TrainConfig};
 use crate::envs::{RunEnv, WORKER_SEED_STRIDE};
 use crate::rollout::Rollouts;
@@ -18,6 +20,15 @@ use crate::trainer::Trainer;
 /// Options of a run that are not part of the experiment.
 #[derive(Debug, Clone, Default)]
 pub struct RunOptions {
+    /// Replace a run already in the run directory (its files are removed first).
+    pub overwrite: bool,
+    /// Raised (e.g. by a Ctrl-C handler), the run stops after the current cycle, writes its
+    /// state and returns [`RunError::Interrupted`].
+    pub stop: Option<Arc<AtomicBool>>,
+    /// Test-only: called at named points of the loop (see [`Hook`]).
+    pub hook: Hook,
+    /// How files are written (tests inject failing writers).
+    pub writer: FileWriter,
     /// Draw a progress bar on stderr (hidden anyway when stderr is not a terminal).
     pub progress: bool,
     /// Start from the weights, optimiser and normaliser of this checkpoint.
@@ -25,6 +36,38 @@ pub struct RunOptions {
     /// Data-parallel workers: seed every worker with `training.seed` instead of
     /// `training.seed + rank` (rank 0 is the same either way).
     pub same_seed_on_every_rank: bool,
+}
+
+/// A function the trainer calls at named points, for tests that kill or pause a run there:
+/// `cycle` (after each cycle), `epoch.checkpoints` (checkpoints of an epoch written),
+/// `epoch.files` (its log and plot written), `state.write` (the state's temporary file
+/// complete, not yet renamed), `epoch.state` (the epoch's state in place). Not for
+/// production use: the default does nothing.
+#[derive(Clone, Default)]
+pub struct Hook(Option<Arc<HookFn>>);
+
+/// The function of a [`Hook`].
+pub type HookFn = dyn Fn(&str) + Send + Sync;
+
+impl Hook {
+    pub fn new(f: Arc<HookFn>) -> Self {
+        Hook(Some(f))
+    }
+    pub fn call(&self, point: &str) {
+        if let Some(f) = &self.0 {
+            f(point)
+        }
+    }
+}
+
+impl std::fmt::Debug for Hook {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(if self.0.is_some() {
+            "Hook(set)"
+        } else {
+            "Hook(none)"
+        })
+    }
 }
 
 /// The one-line summary of a run (`--json`).
@@ -78,28 +121,187 @@ pub(crate) fn build_rollouts(
     Ok(Rollouts::new(envs, explorers, config.training.threads > 1))
 }
 
-/// Trains as `config` says, writing everything into `run_dir`.
+/// Files a run creates in its directory (besides `epoch_NNNN.safetensors`, state files and
+/// their temporary files): what `--overwrite` removes and what marks a directory as a run.
+const RUN_FILES: [&str; 5] = [
+    "config.toml",
+    "progress.csv",
+    "latest.safetensors",
+    "best.safetensors",
+    "learning_curve.png",
+];
+
+/// Whether `name` is a file a run writes.
+fn is_run_file(name: &str) -> bool {
+    let base = name.strip_suffix(".tmp").unwrap_or(name);
+    RUN_FILES.contains(&base)
+        || (base.starts_with("epoch_") && base.ends_with(".safetensors"))
+        || (base.starts_with("state") && base.ends_with(".herd"))
+}
+
+/// The run files in `run_dir` (sorted), empty when it does not exist.
+fn run_files(run_dir: &Path) -> Result<Vec<PathBuf>, RunError> {
+    let entries = match std::fs::read_dir(run_dir) {
+        Ok(entries) => entries,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(e) => {
+            return Err(RunError::Io {
+                path: run_dir.to_path_buf(),
+                message: e.to_string(),
+            });
+        }
+    };
+    let mut files: Vec<PathBuf> = entries
+        .filter_map(Result::ok)
+        .filter(|e| e.file_type().is_ok_and(|t| t.is_file()))
+        .filter(|e| e.file_name().to_str().is_some_and(is_run_file))
+        .map(|e| e.path())
+        .collect();
+    files.sort();
+    Ok(files)
+}
+
+fn thread_pool(config: &TrainConfig) -> Result<rayon::ThreadPool, RunError> {
+    let threads = config.training.threads;
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|source| RunError::ThreadPool { threads, source })
+}
+
+/// Trains as `config` says, writing everything into `run_dir`. A directory that already
+/// holds a run is refused unless `options.overwrite` (then the old run's files are removed
+/// first; other files are left alone). The state is written once before the first cycle, so
+/// a run killed at any later point can be resumed.
 pub fn train(
     config: &TrainConfig,
     run_dir: &Path,
     options: &RunOptions,
 ) -> Result<TrainSummary, RunError> {
-    let io = |path: &Path| {
-        let path = path.to_path_buf();
-        move |e: std::io::Error| RunError::Io {
-            path: path.clone(),
-            message: e.to_string(),
+    let existing = run_files(run_dir)?;
+    if !existing.is_empty() {
+        if !options.overwrite {
+            let names: Vec<String> = existing
+                .iter()
+                .take(3)
+                .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
+                .collect();
+            return Err(RunError::RunExists {
+                run_dir: run_dir.to_path_buf(),
+                found: names.join(", "),
+            });
         }
+        for file in &existing {
+            std::fs::remove_file(file).map_err(|e| RunError::Io {
+                path: file.clone(),
+                message: e.to_string(),
+            })?;
+        }
+    }
+    std::fs::create_dir_all(run_dir).map_err(|e| RunError::Io {
+        path: run_dir.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    checkpoint::write_atomic_with(
+        &run_dir.join("config.toml"),
+        config.to_toml().as_bytes(),
+        &options.writer,
+        &|| {},
+    )?;
+    thread_pool(config)?.install(|| {
+        let mut trainer = Trainer::single(config, run_dir, options)?;
+        trainer.write_state()?;
+        trainer.run()
+    })
+}
+
+/// Continues the run in `run_dir` from its state file. `config` must equal the run's own
+/// (`run_dir/config.toml`) except for `training.n_epochs`, which may grow; any other
+/// difference is refused naming the field. The resumed run's log and checkpoints are the
+/// bytes an uninterrupted run would have written (same thread count).
+pub fn resume(
+    config: &TrainConfig,
+    run_dir: &Path,
+    options: &RunOptions,
+) -> Result<TrainSummary, RunError> {
+    let file = run_dir.join("config.toml");
+    let original = TrainConfig::load(&file)?;
+    check_resumable(&original, config, &file)?;
+    if original.training.n_epochs != config.training.n_epochs {
+        checkpoint::write_atomic_with(&file, config.to_toml().as_bytes(), &options.writer, &|| {})?;
+    }
+    let options = RunOptions {
+        init_from: None,
+        ..options.clone()
     };
-    std::fs::create_dir_all(run_dir).map_err(io(run_dir))?;
-    checkpoint::write_atomic(&run_dir.join("config.toml"), config.to_toml().as_bytes())?;
-    let t = &config.training;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(t.threads)
-        .build()
-        .map_err(|source| RunError::ThreadPool {
-            threads: t.threads,
-            source,
-        })?;
-    pool.install(|| Trainer::single(config, run_dir, options)?.run())
+    thread_pool(config)?.install(|| {
+        let mut trainer = Trainer::single(config, run_dir, &options)?;
+        trainer.load_state()?;
+        trainer.run()
+    })
+}
+
+/// Refuses a config that differs from the run's in anything but `training.n_epochs`, and a
+/// TD3 run (its learner's target-noise generator is not part of the exported state, so it
+/// could not continue bit for bit).
+fn check_resumable(
+    original: &TrainConfig,
+    config: &TrainConfig,
+    file: &Path,
+) -> Result<(), RunError> {
+    let mut a = original.clone();
+    a.training.n_epochs = config.training.n_epochs;
+    let (x, y): (toml::Value, toml::Value) = (
+        toml::Value::try_from(&a).expect("configs serialise"),
+        toml::Value::try_from(config).expect("configs serialise"),
+    );
+    if let Some((field, was, now)) = first_difference(&x, &y, "") {
+        return Err(RunError::ResumeMismatch {
+            file: file.to_path_buf(),
+            field,
+            was,
+            now,
+        });
+    }
+    if let crate::config::AlgoConfig::Ddpg { td3: true, .. } = config.algo {
+        return Err(RunError::Config {
+            file: file.to_path_buf(),
+            message: "field `algo.td3`: a TD3 run cannot be resumed bit for bit (its target-noise generator is not saved); start it again".into(),
+        });
+    }
+    Ok(())
+}
+
+/// The first dotted path at which two TOML values differ, with both values.
+fn first_difference(
+    a: &toml::Value,
+    b: &toml::Value,
+    path: &str,
+) -> Option<(String, String, String)> {
+    let show = |v: Option<&toml::Value>| v.map_or("absent".to_string(), |v| v.to_string());
+    match (a, b) {
+        (toml::Value::Table(x), toml::Value::Table(y)) => {
+            let mut keys: Vec<&String> = x.keys().chain(y.keys()).collect();
+            keys.sort();
+            keys.dedup();
+            for key in keys {
+                let sub = if path.is_empty() {
+                    key.clone()
+                } else {
+                    format!("{path}.{key}")
+                };
+                match (x.get(key), y.get(key)) {
+                    (Some(p), Some(q)) => {
+                        if let Some(d) = first_difference(p, q, &sub) {
+                            return Some(d);
+                        }
+                    }
+                    (p, q) => return Some((sub, show(p), show(q))),
+                }
+            }
+            None
+        }
+        _ if a == b => None,
+        _ => Some((path.to_string(), show(Some(a)), show(Some(b)))),
+    }
 }

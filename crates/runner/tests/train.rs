@@ -68,8 +68,13 @@ fn same_config_and_seed_give_identical_logs_and_checkpoints() {
     for threads in [1, 2] {
         let mut c = config(PENDULUM_TINY);
         c.training.threads = threads;
-        train(&c, &a, &RunOptions::default()).unwrap();
-        train(&c, &b, &RunOptions::default()).unwrap();
+        // The second thread count trains over the first one's runs.
+        let over = RunOptions {
+            overwrite: true,
+            ..RunOptions::default()
+        };
+        train(&c, &a, &over).unwrap();
+        train(&c, &b, &over).unwrap();
         assert_eq!(
             csv_without_wall_time(&a),
             csv_without_wall_time(&b),

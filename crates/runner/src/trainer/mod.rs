@@ -11,6 +11,8 @@
 //! sums and test figures summed, failures agreed on so that every worker stops together;
 //! only rank 0 writes files. With [`SingleProcess`] every exchange is the identity.
 
+mod codec;
+mod state;
 mod stats;
 
 use std::path::{Path, PathBuf};
@@ -37,6 +39,7 @@ use crate::log::EpochRow;
 use crate::rollout::{Acting, Rollouts, Start};
 use crate::train::{RunOptions, TrainSummary, build_rollouts, her_config};
 
+pub use state::{STATE_VERSION, state_path};
 pub use stats::{EpisodeSums, EpochSums, TestOutcome, UpdateMeans};
 
 /// Where the run is: the epoch and cycle to run next and what has been done so far.
@@ -61,8 +64,10 @@ pub struct Trainer {
     rollouts: Rollouts,
     tests: Rollouts,
     source: BatchSource,
-    /// The demonstrations, kept for resets to demo states.
+    /// The demonstrations, kept for resets to demo states, and the SHA-256 of their file
+    /// (empty without demos): a resumed run refuses a changed file.
     demos: Option<(DemoSettings, Demos)>,
+    demo_sha256: Vec<u8>,
     her: HerConfig,
     reward: Option<Box<dyn GoalReward>>,
     /// The run's one generator: starts, exploration, relabelling, batches, test episodes.
@@ -145,6 +150,10 @@ impl Trainer {
             }
             None => None,
         };
+        let demo_sha256 = match &demos {
+            Some((settings, _)) => state::file_sha256(&settings.file)?,
+            None => Vec::new(),
+        };
         let source = batch_source(config, &run_dir.join("config.toml"), &spec, demos.as_ref())?;
         let batch = source.new_batch(t.batch_size);
         let mut log = EpochRow::header();
@@ -159,6 +168,7 @@ impl Trainer {
             tests,
             source,
             demos,
+            demo_sha256,
             her,
             reward,
             rng,
@@ -192,7 +202,9 @@ impl Trainer {
         self.collective.rank() == 0
     }
 
-    /// Runs the remaining epochs and returns the summary.
+    /// Runs the remaining epochs and returns the summary. When the stop flag of the options
+    /// is raised, the run stops after the current cycle, writes its state and returns
+    /// [`RunError::Interrupted`].
     pub fn run(&mut self) -> Result<TrainSummary, RunError> {
         let t = self.config.training.clone();
         let bar = progress_bar(&self.options, (t.n_epochs * t.n_cycles) as u64);
@@ -205,6 +217,16 @@ impl Trainer {
                 self.update_cycle()?;
                 self.counters.cycle += 1;
                 bar.inc(1);
+                self.options.hook.call("cycle");
+                if self.stop_requested() {
+                    let state = self.write_state()?;
+                    bar.abandon();
+                    return Err(RunError::Interrupted {
+                        epoch: self.counters.epoch,
+                        cycle: self.counters.cycle,
+                        state,
+                    });
+                }
             }
             let test = self.test()?;
             let row = self.end_epoch(&test)?;
@@ -215,6 +237,40 @@ impl Trainer {
         }
         bar.finish();
         Ok(self.summary())
+    }
+
+    /// Whether any worker was asked to stop (all workers stop at the same cycle).
+    fn stop_requested(&mut self) -> bool {
+        let local = self
+            .options
+            .stop
+            .as_ref()
+            .is_some_and(|flag| flag.load(std::sync::atomic::Ordering::SeqCst));
+        let mut votes = [local as u8 as f64];
+        self.collective.sum_f64(&mut votes);
+        votes[0] > 0.0
+    }
+
+    /// Writes this worker's state file atomically and returns its path.
+    pub fn write_state(&mut self) -> Result<PathBuf, RunError> {
+        let path = state_path(&self.run_dir, self.collective.rank());
+        let bytes = self.state_bytes();
+        let hook = self.options.hook.clone();
+        checkpoint::write_atomic_with(&path, &bytes, &self.options.writer, &|| {
+            hook.call("state.write")
+        })?;
+        Ok(path)
+    }
+
+    /// Continues from the state file of this worker in `run_dir` (the trainer was built from
+    /// the run's config).
+    pub fn load_state(&mut self) -> Result<(), RunError> {
+        let path = state_path(&self.run_dir, self.collective.rank());
+        let bytes = std::fs::read(&path).map_err(|e| RunError::State {
+            file: path.clone(),
+            message: e.to_string(),
+        })?;
+        self.import_state(&bytes, &path)
     }
 
     /// One round of training episodes (one per environment): exploration (or uniform random
@@ -365,39 +421,62 @@ impl Trainer {
         if self.writes_files() {
             self.write_epoch_files(&row, improved)?;
         }
+        self.options.hook.call("epoch.files");
         self.counters.epoch += 1;
         self.counters.cycle = 0;
         self.last_row = Some(row);
+        let every = self.config.training.state_every;
+        if every > 0 && self.counters.epoch.is_multiple_of(every) {
+            self.write_state()?;
+            self.options.hook.call("epoch.state");
+        }
         Ok(row)
     }
 
-    /// Rank 0's files of an epoch.
+    /// Rank 0's files of an epoch, in this order: the checkpoints (`latest`, `best` when it
+    /// improved, `epoch_NNNN` every `save_every` epochs), then `progress.csv`, then the plot;
+    /// the state follows in [`Trainer::end_epoch`]. Each is written atomically, so a kill at
+    /// any point leaves every file either as it was or complete, `progress.csv` never lists
+    /// an epoch whose `latest.safetensors` is missing, and the state is never ahead of the
+    /// files (a resumed run rewrites them identically from the state).
     fn write_epoch_files(&mut self, row: &EpochRow, improved: bool) -> Result<(), RunError> {
-        let config_toml = self.config.to_toml();
-        checkpoint::write_atomic(&self.run_dir.join("progress.csv"), self.log.as_bytes())?;
         let meta = CheckpointMeta {
             format: checkpoint::FORMAT.into(),
-            config: config_toml,
+            config: self.config.to_toml(),
             epoch: row.epoch,
             env_steps: row.env_steps,
             test_success: row.test_success,
         };
         let tensors = self.agent.export_tensors();
         let latest = self.run_dir.join("latest.safetensors");
-        checkpoint::save(&latest, &tensors, &meta)?;
+        let writer = &self.options.writer;
+        checkpoint::save_with(&latest, &tensors, &meta, writer)?;
         if improved {
-            checkpoint::save(&self.run_dir.join("best.safetensors"), &tensors, &meta)?;
+            checkpoint::save_with(
+                &self.run_dir.join("best.safetensors"),
+                &tensors,
+                &meta,
+                writer,
+            )?;
         }
         if row.epoch.is_multiple_of(self.config.training.save_every) {
-            checkpoint::save(
+            checkpoint::save_with(
                 &self
                     .run_dir
                     .join(format!("epoch_{:04}.safetensors", row.epoch)),
                 &tensors,
                 &meta,
+                writer,
             )?;
         }
         self.last_good = latest.display().to_string();
+        self.options.hook.call("epoch.checkpoints");
+        checkpoint::write_atomic_with(
+            &self.run_dir.join("progress.csv"),
+            self.log.as_bytes(),
+            &self.options.writer,
+            &|| {},
+        )?;
         if let Ok(table) = crate::log::ProgressTable::parse(&self.log) {
             let file = self.run_dir.join("learning_curve.png");
             crate::plot::learning_curves(&table, &file, &self.rollouts.spec().name)?;

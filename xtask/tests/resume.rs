@@ -1,0 +1,303 @@
+//! Long runs survive: `cargo xtask train` (the real binary) is SIGKILLed at named points of its
+//! loop, one of them in the middle of a state write, and continued with `--resume` each time;
+//! the result is byte-identical to an uninterrupted run (progress.csv but its wall time, every
+//! checkpoint, the config). Ctrl-C stops after the current cycle with exit 130 and prints the
+//! resume command. The points are reached through the test-only `HERD_TEST_PAUSE_AT` hook.
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+fn xtask() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_xtask"));
+    c.current_dir(workspace());
+    c
+}
+
+fn workspace() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn run_ok(args: &[&str]) {
+    let out = xtask().args(args).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{args:?}: {}\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// Runs `args` until it pauses at the `n`-th `point`, then SIGKILLs it.
+fn kill_at(args: &[&str], point: &str, n: usize) {
+    let mut child = xtask()
+        .args(args)
+        .env("HERD_TEST_PAUSE_AT", format!("{point}:{n}"))
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let stderr = BufReader::new(child.stderr.take().unwrap());
+    let mut seen = Vec::new();
+    for line in stderr.lines() {
+        let line = line.unwrap();
+        if line == format!("herd-test: paused at {point}") {
+            child.kill().unwrap(); // SIGKILL
+            child.wait().unwrap();
+            return;
+        }
+        seen.push(line);
+    }
+    let status = child.wait().unwrap();
+    panic!(
+        "{args:?} ended ({status}) before {point}:{n}:\n{}",
+        seen.join("\n")
+    );
+}
+
+/// `progress.csv` without the wall-time column.
+fn csv_without_wall_time(dir: &Path) -> String {
+    let text = std::fs::read_to_string(dir.join("progress.csv")).unwrap();
+    text.lines()
+        .map(|l| {
+            let mut cells: Vec<&str> = l.split(',').collect();
+            cells.remove(4); // wall_s
+            cells.join(",")
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+fn files(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
+fn assert_same_run(reference: &Path, resumed: &Path) {
+    assert_eq!(files(reference), files(resumed));
+    assert_eq!(
+        csv_without_wall_time(reference),
+        csv_without_wall_time(resumed)
+    );
+    for name in files(reference) {
+        if name.ends_with(".safetensors") || name == "config.toml" {
+            assert!(
+                std::fs::read(reference.join(&name)).unwrap()
+                    == std::fs::read(resumed.join(&name)).unwrap(),
+                "{name} differs after resuming"
+            );
+        }
+    }
+}
+
+/// Kills a run at each point in turn (resuming in between), then lets it finish.
+fn kill_resume_chain(config: &Path, dir: &Path, points: &[(&str, usize)]) {
+    let (config, dir) = (config.to_str().unwrap(), dir.to_str().unwrap());
+    let fresh = ["train", "--config", config, "--run-dir", dir];
+    let resume = ["train", "--resume", dir];
+    for (i, (point, n)) in points.iter().enumerate() {
+        kill_at(if i == 0 { &fresh } else { &resume }, point, *n);
+        assert!(
+            Path::new(dir).join("state.herd").exists(),
+            "no state after {point}"
+        );
+    }
+    run_ok(&resume);
+}
+
+const KILL_POINTS: [(&str, usize); 6] = [
+    ("cycle", 2),
+    ("state.write", 1),
+    ("epoch.checkpoints", 1),
+    ("epoch.files", 1),
+    ("cycle", 3),
+    ("epoch.state", 1),
+];
+
+#[test]
+fn dqn_her_bit_flipping_resumes_bit_exactly_after_kills() {
+    let tmp = tempfile::tempdir().unwrap();
+    let config = tmp.path().join("bitflip.toml");
+    std::fs::write(
+        &config,
+        r#"
+[env]
+kind = "bit_flip"
+n = 6
+[algo]
+kind = "dqn"
+hidden = [16]
+[her]
+strategy = "future"
+[exploration]
+random_eps = 0.2
+[training]
+n_epochs = 4
+n_cycles = 3
+n_batches = 4
+batch_size = 16
+buffer_size = 2000
+n_test_rollouts = 4
+seed = 5
+save_every = 2
+"#,
+    )
+    .unwrap();
+    let reference = tmp.path().join("reference");
+    run_ok(&[
+        "train",
+        "--config",
+        config.to_str().unwrap(),
+        "--run-dir",
+        reference.to_str().unwrap(),
+    ]);
+    let killed = tmp.path().join("killed");
+    kill_resume_chain(&config, &killed, &KILL_POINTS);
+    assert_same_run(&reference, &killed);
+
+    // A resume that changes anything but the epochs is refused, naming the field.
+    let out = xtask()
+        .args(["train", "--resume", killed.to_str().unwrap(), "--seed", "9"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("training.seed"),
+        "{err}"
+    );
+    // A run directory holding a run is not trained over without --overwrite.
+    let out = xtask()
+        .args([
+            "train",
+            "--config",
+            config.to_str().unwrap(),
+            "--run-dir",
+            reference.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("--overwrite"),
+        "{err}"
+    );
+}
+
+#[test]
+fn ddpg_her_arm_with_demos_and_resets_resumes_bit_exactly_after_kills() {
+    let tmp = tempfile::tempdir().unwrap();
+    let urdf = workspace().join("configs/robots/panda.urdf");
+    let demos = tmp.path().join("reach_demos.mcap");
+    let config = tmp.path().join("reach.toml");
+    std::fs::write(
+        &config,
+        format!(
+            r#"
+[env]
+kind = "arm"
+task = "reach"
+max_episode_steps = 8
+[env.robot]
+urdf = {urdf:?}
+[algo]
+kind = "ddpg"
+hidden = [16, 16]
+[her]
+strategy = "future"
+[exploration]
+noise_eps = 0.1
+random_eps = 0.1
+warmup_steps = 10
+[training]
+n_epochs = 3
+n_cycles = 3
+n_envs = 2
+n_batches = 3
+batch_size = 16
+buffer_size = 5000
+n_test_rollouts = 2
+seed = 2
+save_every = 1
+[demos]
+file = {demos:?}
+n_demos = 3
+demo_batch_size = 4
+reset_fraction = 0.5
+[demos.behaviour_cloning]
+"#
+        ),
+    )
+    .unwrap();
+    let reference = tmp.path().join("reference");
+    run_ok(&[
+        "train",
+        "--config",
+        config.to_str().unwrap(),
+        "--run-dir",
+        reference.to_str().unwrap(),
+    ]);
+    let killed = tmp.path().join("killed");
+    kill_resume_chain(&config, &killed, &KILL_POINTS);
+    assert_same_run(&reference, &killed);
+}
+
+#[test]
+fn ctrl_c_stops_after_the_cycle_with_exit_130_and_the_resumed_run_is_identical() {
+    let tmp = tempfile::tempdir().unwrap();
+    let config = tmp.path().join("bitflip.toml");
+    std::fs::write(
+        &config,
+        "[env]\nkind = \"bit_flip\"\nn = 5\n[algo]\nkind = \"dqn\"\nhidden = [8]\n[her]\nstrategy = \"future\"\n[exploration]\nrandom_eps = 0.2\n[training]\nn_epochs = 3\nn_cycles = 2\nn_batches = 2\nbatch_size = 8\nbuffer_size = 1000\nn_test_rollouts = 2\nseed = 1\nsave_every = 1\n",
+    )
+    .unwrap();
+    let (config, reference, stopped) = (
+        config.to_str().unwrap().to_string(),
+        tmp.path().join("reference"),
+        tmp.path().join("stopped"),
+    );
+    run_ok(&[
+        "train",
+        "--config",
+        &config,
+        "--run-dir",
+        reference.to_str().unwrap(),
+    ]);
+    let mut child = xtask()
+        .args([
+            "train",
+            "--config",
+            &config,
+            "--run-dir",
+            stopped.to_str().unwrap(),
+        ])
+        .env("HERD_TEST_PAUSE_AT", "cycle:3")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stderr = BufReader::new(child.stderr.take().unwrap());
+    let mut line = String::new();
+    while !line.contains("herd-test: paused at cycle") {
+        line.clear();
+        assert!(
+            stderr.read_line(&mut line).unwrap() > 0,
+            "the run ended before pausing"
+        );
+    }
+    let sigint = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(sigint.success());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(130));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let command = format!("cargo xtask train --resume {}", stopped.display());
+    assert!(stdout.contains(&command), "{stdout}");
+    run_ok(&["train", "--resume", stopped.to_str().unwrap()]);
+    assert_same_run(&reference, &stopped);
+}
