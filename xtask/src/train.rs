@@ -200,11 +200,13 @@ pub fn run(args: TrainArgs, stop: Arc<AtomicBool>) -> Result<()> {
     if json && !default_job {
         println!("{}", serde_json::to_string(&summary)?);
     } else if !json {
+        let figures = match (summary.success_rate, summary.mean_return) {
+            (Some(s), Some(r)) => format!("test success {s:.3}, mean return {r:.2}"),
+            _ => "no test episodes".to_string(),
+        };
         println!(
-            "{}: test success {:.3}, mean return {:.2} after {} epochs, {} env steps, {:.1} s -> {}",
+            "{}: {figures} after {} epochs, {} env steps, {:.1} s -> {}",
             config.display(),
-            summary.success_rate,
-            summary.mean_return,
             summary.epochs,
             summary.env_steps,
             summary.wall_s,

@@ -12,8 +12,34 @@ use serde::{Deserialize, Serialize};
 use crate::RunError;
 use crate::config::TrainConfig;
 
-/// Format tag in the metadata.
-pub const FORMAT: &str = "herd-checkpoint-1";
+/// Format tag in the metadata. Format 2 carries the checksum `sha256` in the metadata (see
+/// [`content_sha256`]), verified on load; format 1 files predate it and are read unverified.
+pub const FORMAT: &str = "herd-checkpoint-2";
+const FORMAT_1: &str = "herd-checkpoint-1";
+
+/// The checksum of a checkpoint: SHA-256 over the `herd` metadata JSON, then per tensor in
+/// name order its name, dtype tag (0 = F32, 1 = F64), shape (u64 little-endian each) and
+/// little-endian data bytes; hex.
+pub fn content_sha256<'a>(
+    meta_json: &str,
+    tensors: impl Iterator<Item = (&'a str, u8, &'a [usize], &'a [u8])>,
+) -> String {
+    use sha2::{Digest, Sha256};
+    let mut h = Sha256::new();
+    h.update(meta_json.as_bytes());
+    for (name, dtype, shape, data) in tensors {
+        h.update((name.len() as u64).to_le_bytes());
+        h.update(name.as_bytes());
+        h.update([dtype]);
+        h.update((shape.len() as u64).to_le_bytes());
+        for d in shape {
+            h.update((*d as u64).to_le_bytes());
+        }
+        h.update((data.len() as u64).to_le_bytes());
+        h.update(data);
+    }
+    h.finalize().iter().map(|b| format!("{b:02x}")).collect()
+}
 
 /// What a checkpoint says about itself.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -23,7 +49,12 @@ pub struct CheckpointMeta {
     pub config: String,
     pub epoch: usize,
     pub env_steps: u64,
-    pub test_success: f64,
+    /// `None` when the epoch ran no test episode.
+    pub test_success: Option<f64>,
+    /// The checkpoint's checksum ([`content_sha256`] of this metadata with `sha256` empty
+    /// and the tensors); set by [`to_bytes`], empty in format 1 files.
+    #[serde(default)]
+    pub sha256: String,
 }
 
 /// How atomic writes put bytes into their temporary file: the file system (the default), or
@@ -124,10 +155,31 @@ pub fn to_bytes(tensors: &TensorMap, meta: &CheckpointMeta) -> Result<Vec<u8>, S
                 .map_err(|e| e.to_string())
         })
         .collect::<Result<Vec<_>, _>>()?;
+    let unsummed = CheckpointMeta {
+        sha256: String::new(),
+        ..meta.clone()
+    };
+    let meta_json = serde_json::to_string(&unsummed).map_err(|e| e.to_string())?;
+    let sum = content_sha256(
+        &meta_json,
+        raw.iter().map(|(name, dtype, shape, bytes)| {
+            (
+                name.as_str(),
+                (*dtype == Dtype::F64) as u8,
+                shape.as_slice(),
+                bytes.as_slice(),
+            )
+        }),
+    );
+    let summed = CheckpointMeta {
+        sha256: sum,
+        ..unsummed
+    };
+    // One metadata key: safetensors writes the map in its iteration order.
     let mut info = HashMap::new();
     info.insert(
         "herd".to_string(),
-        serde_json::to_string(meta).map_err(|e| e.to_string())?,
+        serde_json::to_string(&summed).map_err(|e| e.to_string())?,
     );
     safetensors::serialize(views, Some(info)).map_err(|e| e.to_string())
 }
@@ -149,6 +201,41 @@ pub fn save_with(
         message,
     })?;
     write_atomic_with(path, &bytes, writer, &|| {})
+}
+
+/// Refuses `--init-from` a checkpoint trained for another environment or network: the
+/// fields that decide what the weights mean must be equal — all of `env` (task, dimensions,
+/// robot and its settings) and `algo.kind`, `algo.hidden`, `algo.td3`, `algo.normalize`.
+pub fn check_init_from(checkpoint: &Checkpoint, config: &TrainConfig) -> Result<(), RunError> {
+    let value = |c: &TrainConfig| toml::Value::try_from(c).expect("configs serialise");
+    let (old, new) = (value(&checkpoint.config), value(config));
+    let fields = [
+        "env",
+        "algo.kind",
+        "algo.hidden",
+        "algo.td3",
+        "algo.normalize",
+    ];
+    for field in fields {
+        let get = |v: &toml::Value| {
+            field
+                .split('.')
+                .try_fold(v.clone(), |v, key| v.get(key).cloned())
+                .map(|v| v.to_string())
+                .unwrap_or_else(|| "absent".into())
+        };
+        let (was, now) = (get(&old), get(&new));
+        if was != now {
+            return Err(RunError::Checkpoint {
+                file: checkpoint.path.clone(),
+                message: format!(
+                    "field `{field}` is {was} in the checkpoint's config and {now} in this run's; `--init-from` needs equal {}",
+                    fields.join(", ")
+                ),
+            });
+        }
+    }
+    Ok(())
 }
 
 /// A loaded checkpoint.
@@ -178,14 +265,43 @@ pub fn load(path: &Path) -> Result<Checkpoint, RunError> {
         .ok_or_else(|| err("metadata key `herd` is missing (not a herd checkpoint)".into()))?;
     let meta: CheckpointMeta =
         serde_json::from_str(meta_json).map_err(|e| err(format!("metadata `herd`: {e}")))?;
-    if meta.format != FORMAT {
+    if meta.format != FORMAT && meta.format != FORMAT_1 {
         return Err(err(format!(
             "format `{}`, expected `{FORMAT}`",
             meta.format
         )));
     }
+
     let config = TrainConfig::from_toml(&meta.config, &path.join("<metadata config>"))?;
     let st = safetensors::SafeTensors::deserialize(&bytes).map_err(|e| err(e.to_string()))?;
+    if meta.format == FORMAT {
+        let mut views = st.tensors();
+        views.sort_by(|a, b| a.0.cmp(&b.0));
+        let unsummed = CheckpointMeta {
+            sha256: String::new(),
+            ..meta.clone()
+        };
+        let unsummed_json = serde_json::to_string(&unsummed).map_err(|e| err(e.to_string()))?;
+        let sum = content_sha256(
+            &unsummed_json,
+            views.iter().map(|(name, v)| {
+                (
+                    name.as_str(),
+                    (v.dtype() == Dtype::F64) as u8,
+                    v.shape(),
+                    v.data(),
+                )
+            }),
+        );
+        if meta.sha256.is_empty() {
+            return Err(err("the metadata has no checksum (`sha256`)".into()));
+        }
+        if meta.sha256 != sum {
+            return Err(err(
+                "checksum mismatch: the file was altered or damaged after it was written".into(),
+            ));
+        }
+    }
     let mut tensors = TensorMap::new();
     for (name, view) in st.tensors() {
         let data = match view.dtype() {
@@ -207,6 +323,15 @@ pub fn load(path: &Path) -> Result<Checkpoint, RunError> {
                 )));
             }
         };
+        let finite = match &data {
+            TensorData::F32(v) => v.iter().all(|x| x.is_finite()),
+            TensorData::F64(v) => v.iter().all(|x| x.is_finite()),
+        };
+        if !finite {
+            return Err(err(format!(
+                "tensor `{name}` holds a NaN or infinite value"
+            )));
+        }
         tensors.insert(
             name,
             Tensor {

@@ -31,8 +31,9 @@ pub struct EpochRow {
     pub updates: u64,
     /// Wall time since the start of training, in seconds. Left out of determinism checks.
     pub wall_s: f64,
-    pub test_success: f64,
-    pub test_return: f64,
+    /// `None` ("no data", an empty cell) when the epoch ran no test episode.
+    pub test_success: Option<f64>,
+    pub test_return: Option<f64>,
     pub train_success: f64,
     pub train_return: f64,
     pub mean_q: f64,
@@ -41,7 +42,7 @@ pub struct EpochRow {
     pub bc_loss: Option<f64>,
     pub q_filter_accept: Option<f64>,
     pub supervised_loss: Option<f64>,
-    pub test_mean_q: f64,
+    pub test_mean_q: Option<f64>,
 }
 
 fn cell(out: &mut String, v: Option<f64>) {
@@ -67,8 +68,8 @@ impl EpochRow {
         )
         .unwrap();
         for v in [
-            Some(self.test_success),
-            Some(self.test_return),
+            self.test_success,
+            self.test_return,
             Some(self.train_success),
             Some(self.train_return),
             Some(self.mean_q),
@@ -81,7 +82,7 @@ impl EpochRow {
             cell(&mut s, v);
             s.push(',');
         }
-        cell(&mut s, Some(self.test_mean_q));
+        cell(&mut s, self.test_mean_q);
         s
     }
 }

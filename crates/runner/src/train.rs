@@ -73,11 +73,12 @@ impl std::fmt::Debug for Hook {
 /// The one-line summary of a run (`--json`).
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct TrainSummary {
-    /// Test success rate of the last epoch.
-    pub success_rate: f64,
-    /// Mean test return of the last epoch.
-    pub mean_return: f64,
-    pub best_success_rate: f64,
+    /// Test success rate of the last epoch; `None` ("no data") without test episodes.
+    pub success_rate: Option<f64>,
+    /// Mean test return of the last epoch; `None` without test episodes.
+    pub mean_return: Option<f64>,
+    /// Best test success rate over the measured epochs.
+    pub best_success_rate: Option<f64>,
     pub epochs: usize,
     /// Training episodes collected.
     pub episodes: u64,

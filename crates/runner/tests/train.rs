@@ -4,8 +4,9 @@
 use std::path::Path;
 
 use herd_runner::checkpoint;
+use herd_runner::checkpoint::FileWriter;
 use herd_runner::config::{EnvConfig, Strategy, TrainConfig};
-use herd_runner::train::{RunOptions, train};
+use herd_runner::train::{Hook, RunOptions, resume, train};
 
 fn config(text: &str) -> TrainConfig {
     TrainConfig::from_toml(text, Path::new("test.toml")).unwrap()
@@ -130,7 +131,7 @@ fn checkpoint_for_another_network_is_refused_naming_file_and_tensor() {
     .expect_err("a mismatched checkpoint must be refused")
     .to_string();
     assert!(
-        err.contains("latest.safetensors") && err.contains("actor.l0.weight"),
+        err.contains("latest.safetensors") && err.contains("algo.hidden"),
         "{err}"
     );
     // A file that is not a checkpoint.
@@ -177,10 +178,13 @@ fn dqn_with_her_solves_bit_flipping_and_fails_without() {
     )
     .unwrap();
     assert!(
-        with.best_success_rate >= 0.9 && with.success_rate >= 0.8,
+        with.best_success_rate >= Some(0.9) && with.success_rate >= Some(0.8),
         "DQN + HER: {with:?}"
     );
-    assert!(without.best_success_rate <= 0.1, "DQN alone: {without:?}");
+    assert!(
+        without.best_success_rate <= Some(0.1),
+        "DQN alone: {without:?}"
+    );
 }
 
 /// The full runs of issue 2 (40 and 50 bits); minutes, so only with HERD_LONG=1.
@@ -202,12 +206,15 @@ fn dqn_with_her_solves_40_and_50_bits() {
             &RunOptions::default(),
         )
         .unwrap();
-        assert!(s.best_success_rate >= 0.9, "{n} bits: {s:?}");
+        assert!(s.best_success_rate >= Some(0.9), "{n} bits: {s:?}");
     }
     let mut c = bitflip(40, Strategy::None, 40);
     c.training.n_cycles = 50;
     let s = train(&c, &dir.path().join("none40"), &RunOptions::default()).unwrap();
-    assert!(s.best_success_rate <= 0.1, "40 bits without HER: {s:?}");
+    assert!(
+        s.best_success_rate <= Some(0.1),
+        "40 bits without HER: {s:?}"
+    );
 }
 
 /// Every shipped experiment config parses and validates (typos in presets fail here).
@@ -320,5 +327,241 @@ fn demos_feed_batches_and_files_for_other_tasks_are_refused() {
     assert!(
         !dir.path().join("refused/progress.csv").exists(),
         "training must not start"
+    );
+}
+
+/// Every run file of a directory, sorted.
+fn names(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn a_run_directory_is_not_trained_over_without_overwrite() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    let mut long = config(PENDULUM_TINY);
+    long.training.n_epochs = 3;
+    long.training.n_cycles = 1;
+    train(&long, &run, &RunOptions::default()).unwrap();
+    std::fs::write(run.join("notes.txt"), "mine").unwrap();
+    let before = std::fs::read(run.join("best.safetensors")).unwrap();
+    let mut short = long.clone();
+    short.training.n_epochs = 1;
+    short.training.seed = 8;
+    let err = train(&short, &run, &RunOptions::default())
+        .expect_err("refused")
+        .to_string();
+    assert!(
+        err.contains("--resume") && err.contains("--overwrite"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read(run.join("best.safetensors")).unwrap(), before);
+    // --overwrite removes the old run's files first (no epoch_0002 of the longer run stays
+    // mixed in) and leaves other files alone.
+    let over = RunOptions {
+        overwrite: true,
+        ..RunOptions::default()
+    };
+    train(&short, &run, &over).unwrap();
+    assert_eq!(
+        names(&run),
+        [
+            "best.safetensors",
+            "config.toml",
+            "epoch_0000.safetensors",
+            "latest.safetensors",
+            "learning_curve.png",
+            "notes.txt",
+            "progress.csv",
+            "state.herd"
+        ]
+    );
+}
+
+#[test]
+fn altered_checkpoints_and_nan_weights_are_refused_naming_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    let mut c = config(PENDULUM_TINY);
+    c.training.n_epochs = 1;
+    train(&c, &run, &RunOptions::default()).unwrap();
+    let good = checkpoint::load(&run.join("latest.safetensors")).unwrap();
+    // One flipped bit in the last tensor byte.
+    let mut bytes = std::fs::read(run.join("latest.safetensors")).unwrap();
+    let last = bytes.len() - 1;
+    bytes[last] ^= 1;
+    let altered = dir.path().join("altered.safetensors");
+    std::fs::write(&altered, &bytes).unwrap();
+    let err = checkpoint::load(&altered).err().unwrap().to_string();
+    assert!(
+        err.contains("altered.safetensors") && err.contains("checksum"),
+        "{err}"
+    );
+    // NaN weights, with a valid checksum, are refused naming the tensor.
+    let mut tensors = good.tensors.clone();
+    if let herd_learner::TensorData::F32(v) = &mut tensors.get_mut("actor.l0.weight").unwrap().data
+    {
+        v[3] = f32::NAN;
+    }
+    let nan = dir.path().join("nan.safetensors");
+    checkpoint::save(&nan, &tensors, &good.meta).unwrap();
+    let err = checkpoint::load(&nan).err().unwrap().to_string();
+    assert!(
+        err.contains("nan.safetensors") && err.contains("actor.l0.weight"),
+        "{err}"
+    );
+}
+
+#[test]
+fn init_from_a_checkpoint_of_another_config_is_refused_naming_the_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    let mut c = config(PENDULUM_TINY);
+    c.training.n_epochs = 1;
+    train(&c, &run, &RunOptions::default()).unwrap();
+    let other = config(&PENDULUM_TINY.replace("polyak = 0.99", "polyak = 0.99\nnormalize = false"));
+    let err = train(
+        &other,
+        &dir.path().join("other"),
+        &RunOptions {
+            init_from: Some(run.join("latest.safetensors")),
+            ..RunOptions::default()
+        },
+    )
+    .expect_err("refused")
+    .to_string();
+    assert!(
+        err.contains("latest.safetensors") && err.contains("algo.normalize"),
+        "{err}"
+    );
+    // Same weights-relevant fields (another seed): accepted.
+    let mut same = c.clone();
+    same.training.seed = 11;
+    train(
+        &same,
+        &dir.path().join("same"),
+        &RunOptions {
+            init_from: Some(run.join("latest.safetensors")),
+            ..RunOptions::default()
+        },
+    )
+    .unwrap();
+}
+
+/// A write failure (a full disk, injected) is an error naming the file; the last complete
+/// checkpoint and state stay loadable, no temporary file is left, and resuming from that
+/// state gives the run an uninterrupted one gives.
+#[test]
+fn a_failing_writer_leaves_the_last_checkpoint_and_state_loadable() {
+    use std::sync::Arc;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let dir = tempfile::tempdir().unwrap();
+    let c = config(PENDULUM_TINY);
+    let reference = dir.path().join("reference");
+    train(&c, &reference, &RunOptions::default()).unwrap();
+
+    let run = dir.path().join("run");
+    let full = Arc::new(AtomicBool::new(false));
+    let (flag, set) = (full.clone(), full.clone());
+    let options = RunOptions {
+        writer: FileWriter::custom(Arc::new(move |path: &Path, bytes: &[u8]| {
+            if flag.load(Ordering::SeqCst) {
+                // Half the bytes reach the disk, then it is full.
+                std::fs::write(path, &bytes[..bytes.len() / 2])?;
+                return Err(std::io::Error::new(
+                    std::io::ErrorKind::StorageFull,
+                    "no space left on device",
+                ));
+            }
+            std::fs::write(path, bytes)
+        })),
+        hook: Hook::new(Arc::new(move |point: &str| {
+            if point == "epoch.state" {
+                set.store(true, Ordering::SeqCst);
+            }
+        })),
+        ..RunOptions::default()
+    };
+    let err = train(&c, &run, &options)
+        .expect_err("the disk is full")
+        .to_string();
+    assert!(
+        err.contains("latest.safetensors") && err.contains("no space"),
+        "{err}"
+    );
+    assert!(
+        names(&run).iter().all(|n| !n.ends_with(".tmp")),
+        "{:?}",
+        names(&run)
+    );
+    assert_eq!(
+        checkpoint::load(&run.join("latest.safetensors"))
+            .unwrap()
+            .meta
+            .epoch,
+        0
+    );
+    resume(&c, &run, &RunOptions::default()).unwrap();
+    assert_eq!(
+        csv_without_wall_time(&reference),
+        csv_without_wall_time(&run)
+    );
+    for file in [
+        "latest.safetensors",
+        "best.safetensors",
+        "epoch_0001.safetensors",
+    ] {
+        assert!(
+            std::fs::read(reference.join(file)).unwrap() == std::fs::read(run.join(file)).unwrap(),
+            "{file}"
+        );
+    }
+    // A damaged state is refused naming the file.
+    let state = run.join("state.herd");
+    let mut bytes = std::fs::read(&state).unwrap();
+    bytes[100] ^= 0xff;
+    std::fs::write(&state, bytes).unwrap();
+    let err = resume(&c, &run, &RunOptions::default())
+        .expect_err("damaged")
+        .to_string();
+    assert!(
+        err.contains("state.herd") && err.contains("checksum"),
+        "{err}"
+    );
+}
+
+/// Zero test episodes are "no data": empty cells, no success rate, no best checkpoint.
+#[test]
+fn zero_test_rollouts_report_no_data_and_choose_no_best() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    let mut c = config(PENDULUM_TINY);
+    c.training.n_test_rollouts = 0;
+    let summary = train(&c, &run, &RunOptions::default()).unwrap();
+    assert_eq!(summary.success_rate, None);
+    assert_eq!(summary.best_success_rate, None);
+    assert!(!run.join("best.safetensors").exists());
+    let table = herd_runner::log::ProgressTable::parse(
+        &std::fs::read_to_string(run.join("progress.csv")).unwrap(),
+    )
+    .unwrap();
+    assert!(
+        table
+            .column("test_success")
+            .unwrap()
+            .iter()
+            .all(|v| v.is_nan())
+    );
+    assert!(
+        checkpoint::load(&run.join("latest.safetensors"))
+            .unwrap()
+            .meta
+            .test_success
+            .is_none()
     );
 }

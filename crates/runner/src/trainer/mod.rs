@@ -113,6 +113,7 @@ impl Trainer {
         let mut agent = Agent::new(&config.algo, &spec, t.batch_size, t.threads, seed)?;
         if let Some(init) = &options.init_from {
             let ckpt = checkpoint::load(init)?;
+            checkpoint::check_init_from(&ckpt, config)?;
             agent
                 .import_tensors(&ckpt.tensors)
                 .map_err(|e| RunError::Checkpoint {
@@ -230,10 +231,12 @@ impl Trainer {
             }
             let test = self.test()?;
             let row = self.end_epoch(&test)?;
-            bar.set_message(format!(
-                "epoch {}: test success {:.2}, return {:.1}",
-                row.epoch, row.test_success, row.test_return
-            ));
+            bar.set_message(match (row.test_success, row.test_return) {
+                (Some(s), Some(r)) => {
+                    format!("epoch {}: test success {s:.2}, return {r:.1}", row.epoch)
+                }
+                _ => format!("epoch {}: no test episodes", row.epoch),
+            });
         }
         bar.finish();
         Ok(self.summary())
@@ -400,8 +403,8 @@ impl Trainer {
             episodes: c.episodes,
             updates: c.updates,
             wall_s: self.wall_s(),
-            test_success: test.success_rate().unwrap_or(0.0),
-            test_return: test.mean_return().unwrap_or(0.0),
+            test_success: test.success_rate(),
+            test_return: test.mean_return(),
             train_success: sums.train.success_rate().unwrap_or(0.0),
             train_return: sums.train.mean_return().unwrap_or(0.0),
             mean_q: u.mean_of(u.q).unwrap_or(0.0),
@@ -410,13 +413,17 @@ impl Trainer {
             bc_loss: UpdateMeans::mean(u.bc),
             q_filter_accept: UpdateMeans::mean(u.qf),
             supervised_loss: UpdateMeans::mean(u.sup),
-            test_mean_q: test.mean_q().unwrap_or(0.0),
+            test_mean_q: test.mean_q(),
         };
         self.log.push_str(&row.to_csv());
         self.log.push('\n');
-        let improved = self.best.is_none_or(|b| row.test_success >= b);
+        // `best` is chosen on measured epochs only: an epoch without test episodes has no
+        // success rate to compare.
+        let improved = row
+            .test_success
+            .is_some_and(|s| self.best.is_none_or(|b| s >= b));
         if improved {
-            self.best = Some(row.test_success);
+            self.best = row.test_success;
         }
         if self.writes_files() {
             self.write_epoch_files(&row, improved)?;
@@ -446,6 +453,7 @@ impl Trainer {
             epoch: row.epoch,
             env_steps: row.env_steps,
             test_success: row.test_success,
+            sha256: String::new(),
         };
         let tensors = self.agent.export_tensors();
         let latest = self.run_dir.join("latest.safetensors");
@@ -494,7 +502,7 @@ impl Trainer {
         TrainSummary {
             success_rate: last.test_success,
             mean_return: last.test_return,
-            best_success_rate: self.best.unwrap_or(0.0).max(0.0),
+            best_success_rate: self.best,
             epochs: self.counters.epoch,
             episodes: self.counters.episodes,
             env_steps: self.counters.env_steps,

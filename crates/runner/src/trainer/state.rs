@@ -78,17 +78,17 @@ fn put_row(w: &mut Writer, row: &EpochRow) {
     }
     for v in [
         row.wall_s,
-        row.test_success,
-        row.test_return,
         row.train_success,
         row.train_return,
         row.mean_q,
         row.critic_loss,
-        row.test_mean_q,
     ] {
         w.f64(v);
     }
     for v in [
+        row.test_success,
+        row.test_return,
+        row.test_mean_q,
         row.actor_loss,
         row.bc_loss,
         row.q_filter_accept,
@@ -108,17 +108,17 @@ fn get_row(r: &mut Reader) -> ReadResult<EpochRow> {
     };
     for v in [
         &mut row.wall_s,
-        &mut row.test_success,
-        &mut row.test_return,
         &mut row.train_success,
         &mut row.train_return,
         &mut row.mean_q,
         &mut row.critic_loss,
-        &mut row.test_mean_q,
     ] {
         *v = r.f64("last row")?;
     }
     for v in [
+        &mut row.test_success,
+        &mut row.test_return,
+        &mut row.test_mean_q,
         &mut row.actor_loss,
         &mut row.bc_loss,
         &mut row.q_filter_accept,
