@@ -273,6 +273,25 @@ pub fn load(path: &Path) -> Result<Checkpoint, RunError> {
     }
 
     let config = TrainConfig::from_toml(&meta.config, &path.join("<metadata config>"))?;
+    if let crate::config::EnvConfig::Arm(arm) = &config.env
+        && !arm.robot.urdf.exists()
+    {
+        let urdf = &arm.robot.urdf;
+        let hint = if urdf.is_relative() {
+            format!(
+                " (a relative path, resolved against the current directory {}; run from the directory the run was trained in, usually the repository root)",
+                std::env::current_dir()
+                    .map(|d| d.display().to_string())
+                    .unwrap_or_else(|_| "?".into())
+            )
+        } else {
+            String::new()
+        };
+        return Err(err(format!(
+            "the robot URDF `{}` named by the checkpoint's stored config (env.robot.urdf) does not exist{hint}",
+            urdf.display()
+        )));
+    }
     let st = safetensors::SafeTensors::deserialize(&bytes).map_err(|e| err(e.to_string()))?;
     if meta.format == FORMAT {
         let mut views = st.tensors();

@@ -565,3 +565,32 @@ fn zero_test_rollouts_report_no_data_and_choose_no_best() {
             .is_none()
     );
 }
+
+/// A checkpoint's relative robot path that does not resolve says it came from the checkpoint.
+#[test]
+fn a_missing_robot_path_from_a_checkpoint_says_where_it_came_from() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = PENDULUM_TINY.replace(
+        "[env]\nkind = \"pendulum\"",
+        "[env]\nkind = \"arm\"\ntask = \"reach\"\n[env.robot]\nurdf = \"no/such/panda.urdf\"",
+    );
+    let c = config(&text);
+    let meta = checkpoint::CheckpointMeta {
+        format: checkpoint::FORMAT.into(),
+        config: c.to_toml(),
+        epoch: 0,
+        env_steps: 0,
+        test_success: None,
+        sha256: String::new(),
+    };
+    let path = dir.path().join("arm.safetensors");
+    checkpoint::save(&path, &herd_learner::TensorMap::new(), &meta).unwrap();
+    let err = checkpoint::load(&path).err().unwrap().to_string();
+    assert!(
+        err.contains("arm.safetensors")
+            && err.contains("no/such/panda.urdf")
+            && err.contains("checkpoint's stored config")
+            && err.contains("relative"),
+        "{err}"
+    );
+}

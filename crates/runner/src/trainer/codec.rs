@@ -35,18 +35,21 @@ impl Writer {
     pub fn str(&mut self, v: &str) {
         self.raw(v.as_bytes());
     }
+    /// An array in one piece: the bytes are sized once, then filled.
     pub fn f32s(&mut self, v: &[f32]) {
         self.usize(v.len());
-        self.bytes.reserve(4 * v.len());
-        for x in v {
-            self.bytes.extend_from_slice(&x.to_le_bytes());
+        let start = self.bytes.len();
+        self.bytes.resize(start + 4 * v.len(), 0);
+        for (dst, x) in self.bytes[start..].chunks_exact_mut(4).zip(v) {
+            dst.copy_from_slice(&x.to_le_bytes());
         }
     }
     pub fn f64s(&mut self, v: &[f64]) {
         self.usize(v.len());
-        self.bytes.reserve(8 * v.len());
-        for x in v {
-            self.bytes.extend_from_slice(&x.to_le_bytes());
+        let start = self.bytes.len();
+        self.bytes.resize(start + 8 * v.len(), 0);
+        for (dst, x) in self.bytes[start..].chunks_exact_mut(8).zip(v) {
+            dst.copy_from_slice(&x.to_le_bytes());
         }
     }
     pub fn bools(&mut self, v: &[bool]) {

@@ -198,6 +198,17 @@ impl Trainer {
         self.counters
     }
 
+    /// The buffer of self-generated episodes.
+    pub fn own_replay(&self) -> &ReplayBuffer {
+        self.source.own_replay()
+    }
+
+    /// Stores a self-generated episode in the run's batch source, as [`Trainer::collect`]
+    /// does (the state benchmark fills a buffer this way).
+    pub fn store_episode(&mut self, episode: Episode) -> Result<(), RunError> {
+        Ok(self.source.store_episode(episode)?)
+    }
+
     /// Whether this worker writes the run's files (rank 0).
     fn writes_files(&self) -> bool {
         self.collective.rank() == 0

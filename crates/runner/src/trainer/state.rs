@@ -327,7 +327,12 @@ fn get_ring(r: &mut Reader, what: &str) -> ReadResult<RingState> {
 impl Trainer {
     /// The state file's bytes.
     pub fn state_bytes(&self) -> Vec<u8> {
+        // The header first (the payload length is filled in at the end), so the payload is
+        // never copied.
         let mut w = Writer::default();
+        w.bytes.extend_from_slice(MAGIC);
+        w.bytes.extend_from_slice(&STATE_VERSION.to_le_bytes());
+        w.bytes.extend_from_slice(&0u64.to_le_bytes());
         w.str(&self.config.to_toml());
         w.raw(&self.demo_sha256);
         let c = &self.counters;
@@ -363,13 +368,11 @@ impl Trainer {
                 put_ring(&mut w, &replay.best().export_state());
             }
         }
-        let payload = w.bytes;
-        let mut out = Vec::with_capacity(payload.len() + 52);
-        out.extend_from_slice(MAGIC);
-        out.extend_from_slice(&STATE_VERSION.to_le_bytes());
-        out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
-        out.extend_from_slice(&payload);
-        out.extend_from_slice(&Sha256::digest(&payload));
+        let mut out = w.bytes;
+        let payload_len = (out.len() - 20) as u64;
+        out[12..20].copy_from_slice(&payload_len.to_le_bytes());
+        let sum = Sha256::digest(&out[20..]);
+        out.extend_from_slice(&sum);
         out
     }
 
