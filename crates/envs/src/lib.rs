@@ -12,8 +12,9 @@
 //!   [`HandCodedDriver`], the one-side, low-speed demonstrator.
 //!
 //! Every environment is seeded explicitly (`reset(Some(seed))` reproduces an episode bit for
-//! bit), tolerates non-finite actions (documented per type, never a panic) and fills its
-//! [`herd_core::EnvSpec`]. It depends only on `herd-core` and `rand`: no physics engine, no
+//! bit), tolerates non-finite actions (documented per type, never a panic), fills its
+//! [`herd_core::EnvSpec`] and exports its whole state ([`EnvState`]: generator, numbers,
+//! steps) so that a stopped training run continues bit for bit. It depends only on `herd-core` and `rand`: no physics engine, no
 //! learner, no buffer.
 //!
 //! Limitations: the driving track is kinematic (no tyre model, no other cars, one track
