@@ -594,3 +594,36 @@ fn a_missing_robot_path_from_a_checkpoint_says_where_it_came_from() {
         "{err}"
     );
 }
+
+/// `--epochs` may extend a finished run: the resumed log equals an uninterrupted longer run's.
+#[test]
+fn a_finished_run_can_be_extended() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut c = config(PENDULUM_TINY);
+    c.training.n_cycles = 1;
+    let mut longer = c.clone();
+    longer.training.n_epochs = 3;
+    let (run, reference) = (dir.path().join("run"), dir.path().join("reference"));
+    train(&longer, &reference, &RunOptions::default()).unwrap();
+    train(&c, &run, &RunOptions::default()).unwrap();
+    let summary = resume(&longer, &run, &RunOptions::default()).unwrap();
+    assert_eq!(summary.epochs, 3);
+    assert_eq!(
+        csv_without_wall_time(&reference),
+        csv_without_wall_time(&run)
+    );
+    assert!(
+        std::fs::read(reference.join("latest.safetensors")).unwrap()
+            == std::fs::read(run.join("latest.safetensors")).unwrap()
+    );
+    // Any other change is refused naming the field.
+    let mut other = longer.clone();
+    other.training.batch_size = 32;
+    let err = resume(&other, &run, &RunOptions::default())
+        .expect_err("refused")
+        .to_string();
+    assert!(
+        err.contains("training.batch_size") && err.contains("config.toml"),
+        "{err}"
+    );
+}

@@ -478,7 +478,14 @@ impl StateParts {
     /// Checks the parts against `trainer` (built from the same config) and moves them in.
     fn apply_to(mut self, trainer: &mut Trainer) -> Result<(), RunError> {
         let bad = |message: String| RunError::Env(message);
-        if self.config != trainer.config.to_toml() {
+        // Only the number of epochs may differ (a resumed run may be extended).
+        let mut saved = crate::config::TrainConfig::from_toml(
+            &self.config,
+            std::path::Path::new("<state config>"),
+        )
+        .map_err(|e| bad(format!("its config: {e}")))?;
+        saved.training.n_epochs = trainer.config.training.n_epochs;
+        if saved.to_toml() != trainer.config.to_toml() {
             return Err(bad("the state was written by another config".into()));
         }
         if self.demo_sha256 != trainer.demo_sha256 {
