@@ -59,8 +59,9 @@ pub fn run(as_json: bool, seconds: f64) -> Result<()> {
     }
     // IK: median solve time from the ready pose over a grid of tool-down targets, and the
     // warm-started tracking step the controller uses.
-    let chain = herd_kinematics::Chain::from_urdf_file(
-        std::path::Path::new("configs/robots/panda.urdf"),
+    let chain = herd_kinematics::Chain::from_urdf_str(
+        herd_sim::PANDA_URDF,
+        herd_sim::PANDA_URDF_LABEL,
         "panda_link0",
         "panda_tcp",
     )?;

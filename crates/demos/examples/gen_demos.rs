@@ -1,6 +1,6 @@
 //! What `cargo xtask gen-demos` does, for timing without the command line:
 //! `cargo run --release -p herd-demos --example gen_demos -- <task> <n> <out.mcap> [threads]`
-//! (run from the workspace root: the robot file is `configs/robots/panda.urdf`).
+//! (the robot is herd-sim's bundled one, so it runs from any directory).
 
 use herd_demos::{DemoOptions, gen_demos_command};
 

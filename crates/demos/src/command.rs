@@ -36,8 +36,8 @@ pub fn parse_task(task: &str) -> Result<Task, DemoError> {
         .map_err(|_| DemoError::UnknownTask(task.to_string()))
 }
 
-/// `gen-demos` with the default environment of `task` (robot `configs/robots/panda.urdf`
-/// relative to the working directory; Stack with 2 blocks): generates `n` demos with `seed`
+/// `gen-demos` with the default environment of `task` (herd-sim's bundled robot; Stack with
+/// 2 blocks): generates `n` demos with `seed`
 /// on `threads` threads and writes them to `out`.
 pub fn gen_demos_command(
     task: &str,

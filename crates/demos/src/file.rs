@@ -1,6 +1,8 @@
+//! Demo files: the metadata of generated demos and writing them through herd-record.
+
 use std::path::Path;
 
-use herd_record::{DemoMeta, DemoWriter, EpisodeKind, WriteReport, sha256_file};
+use herd_record::{DemoMeta, DemoWriter, EpisodeKind, WriteReport, sha256_hex};
 use herd_sim::{ArmEnvConfig, Task};
 
 use crate::{DemoError, DemoOptions, Generated};
@@ -27,8 +29,9 @@ pub fn demo_meta(
     };
     let mut meta = DemoMeta::new(config.task.name(), observation_dim, 3 * points, 4);
     meta.kind = EpisodeKind::Demo;
-    meta.robot = config.robot.urdf.display().to_string();
-    meta.robot_sha256 = sha256_file(&config.robot.urdf)?;
+    let urdf = config.robot.urdf_source()?;
+    meta.robot = urdf.label.display().to_string();
+    meta.robot_sha256 = sha256_hex(urdf.text.as_bytes());
     meta.action_mode = "cartesian".into();
     meta.seed = Some(seed);
     meta.step_duration_ns = (config.physics.control_period * 1e9).round() as u64;

@@ -1,3 +1,5 @@
+//! The demonstrator's static parameters: table height, object size, gains, tool box.
+
 use herd_sim::{ArmEnvConfig, Task};
 
 /// What the scripted demonstrator knows besides the observation: the static geometry of its
@@ -43,7 +45,7 @@ pub struct ScriptParams {
     pub slide_approach_gain: f64,
     /// Half extents (x, y) of the closed finger pair's footprint in the tool frame, m (the
     /// corner Slide strikes with). Default (0.011, 0.016), the two 22 × 16 mm finger boxes of
-    /// `configs/robots/panda.urdf` side by side.
+    /// `crates/sim/robots/panda.urdf` side by side.
     pub pusher_half_extents: [f64; 2],
     /// The tool box of the Cartesian controller (world frame, m).
     pub workspace_min: [f64; 3],

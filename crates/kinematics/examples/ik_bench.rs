@@ -19,7 +19,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let x_min: f64 = args.next().map(|a| a.parse()).transpose()?.unwrap_or(0.35);
     let x_max: f64 = args.next().map(|a| a.parse()).transpose()?.unwrap_or(0.65);
     let y_half: f64 = args.next().map(|a| a.parse()).transpose()?.unwrap_or(0.2);
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/robots/panda.urdf");
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../sim/robots/panda.urdf");
     let chain = Chain::from_urdf_file(&path, "panda_link0", "panda_tcp")?;
     let ready = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
     let settings = IkSettings {

@@ -1,4 +1,4 @@
-//! The Panda description shipped in `configs/robots/panda.urdf`: forward kinematics against
+//! The Panda description shipped in `crates/sim/robots/panda.urdf`: forward kinematics against
 //! hand-derived values, the Jacobian against finite differences, and IK over the tabletop
 //! workspace.
 
@@ -20,7 +20,7 @@ const BOX_MIN: [f64; 3] = [0.35, -0.2, 0.02];
 const BOX_MAX: [f64; 3] = [0.65, 0.2, 0.45];
 
 fn urdf_path() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../configs/robots/panda.urdf")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../sim/robots/panda.urdf")
 }
 
 fn panda() -> Chain {

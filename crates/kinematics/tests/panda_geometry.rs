@@ -1,4 +1,4 @@
-//! The collision shapes of `configs/robots/panda.urdf` do not interpenetrate where the
+//! The collision shapes of `crates/sim/robots/panda.urdf` do not interpenetrate where the
 //! simulator keeps contacts on: no two links that are not joined by a joint (after the
 //! mass-less flange is folded into link7) overlap at the ready pose or at the IK solutions over
 //! the tested workspace, and no link but the base dips below the table plane (z = 0, the base's
@@ -13,7 +13,7 @@ use urdf_rs::Geometry;
 const READY: [f64; 7] = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
 
 fn urdf_path() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../configs/robots/panda.urdf")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../sim/robots/panda.urdf")
 }
 
 /// A collision primitive placed in its link frame.

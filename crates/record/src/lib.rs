@@ -17,8 +17,8 @@
 //! * [`SceneFrame`], [`SceneEntity`], [`Shape`], [`Pose`] — the plain scene data the
 //!   simulator hands over; mapped onto Foxglove's `foxglove.SceneUpdate` JSON schema.
 //! * [`import_npz`] / [`export_npz`] — the numeric subset of the reference `.npz` demo format.
-//! * [`inspect`] → [`Summary`] (with `Display`) for `cargo xtask inspect`; [`bench::run`] for
-//!   `cargo xtask bench`.
+//! * [`inspect`] → [`Summary`] (with `Display`) for `cargo xtask inspect`; `bench::run` (feature
+//!   `bench`) for `cargo xtask bench`.
 //!
 //! It depends on herd-core only among our crates, and must not depend on the simulator,
 //! the environments or the learner: they depend on it, or convert into its types.
@@ -27,7 +27,49 @@
 //! at most); numbers travel as JSON, so files are larger than a binary encoding would make
 //! them (zstd takes most of that back); pickled `.npz` object arrays are refused; the scene
 //! mapping covers cubes, spheres and cylinders.
+//!
+//! ## Quick start
+//!
+//! ```
+//! use herd_core::Episode;
+//! use herd_record::{DemoMeta, DemoWriter, Expect, ReadMode, read_demo_file};
+//!
+//! // A two-step episode of a toy task: 2-d observation, 1-d goal, 1-d action.
+//! let episode = Episode {
+//!     observation_dim: 2, goal_dim: 1, action_dim: 1,
+//!     observations: vec![0.0, 0.0, 0.5, 0.1, 1.0, 0.2], // T + 1 = 3 rows
+//!     achieved_goals: vec![0.0, 0.5, 1.0],
+//!     desired_goals: vec![1.0, 1.0],                     // T = 2 rows
+//!     actions: vec![0.5, 0.5],
+//!     rewards: vec![-1.0, 0.0],
+//!     terminated: vec![false, false],
+//!     is_success: vec![false, true],
+//!     truncated: true,
+//!     is_demo: true,
+//! };
+//! let dir = std::env::temp_dir().join(format!("herd-record-readme-{}", std::process::id()));
+//! std::fs::create_dir_all(&dir)?;
+//! let path = dir.join("toy.mcap");
+//!
+//! let mut writer = DemoWriter::create(&path, &DemoMeta::new("toy", 2, 1, 1))?;
+//! writer.write_episode(&episode, Some(7), None)?; // reset seed 7, no scene frames
+//! let report = writer.finish()?;
+//! assert_eq!(report.episodes, 1);
+//!
+//! let file = read_demo_file(&path, &Expect::default(), ReadMode::Strict)?;
+//! assert_eq!(file.meta.task, "toy");
+//! assert_eq!(file.episodes, vec![episode]);
+//! assert_eq!(file.seeds, vec![Some(7)]);
+//! std::fs::remove_dir_all(&dir)?;
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
+// The README's examples are doctests too.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;
+
+#[cfg(feature = "bench")]
 pub mod bench;
 mod error;
 mod inspect;
@@ -41,7 +83,7 @@ mod writer;
 pub use error::{RecordError, SkipReason};
 pub use inspect::{Summary, inspect};
 pub use messages::{EPISODE_TOPIC, SCENE_TOPIC, STEP_TOPIC};
-pub use meta::{DemoMeta, EpisodeKind, FORMAT_VERSION, META_RECORD, sha256_file};
+pub use meta::{DemoMeta, EpisodeKind, FORMAT_VERSION, META_RECORD, sha256_file, sha256_hex};
 pub use npz::{export_npz, import_npz};
 pub use reader::{DemoFile, Expect, ReadMode, read_demo_bytes, read_demo_file};
 pub use scene::{Pose, SCENE_SCHEMA_NAME, SceneEntity, SceneFrame, Shape};

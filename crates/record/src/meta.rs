@@ -1,3 +1,5 @@
+//! The `herd.demo` metadata record of a demo file (docs/demo-format.md).
+
 use std::collections::BTreeMap;
 use std::fmt;
 use std::io::Read;
@@ -63,10 +65,11 @@ pub struct DemoMeta {
     pub kind: EpisodeKind,
     /// Task name, snake_case (`reach`, `push`, `slide`, `pick_place`, `stack`, ...).
     pub task: String,
-    /// Robot description file as given to the simulator (e.g. `configs/robots/panda.urdf`);
-    /// empty for environments without one.
+    /// Robot description file as given to the simulator (e.g. `robots/arm.urdf`, or
+    /// herd-sim's label of its bundled robot); empty for environments without one.
     pub robot: String,
-    /// Lowercase hex SHA-256 of the robot file's bytes ([`sha256_file`]); empty if none.
+    /// Lowercase hex SHA-256 of the robot file's bytes ([`sha256_file`], [`sha256_hex`]);
+    /// empty if none.
     pub robot_sha256: String,
     /// Action mode of the environment (`cartesian` or `joint`; free text for other envs).
     pub action_mode: String,
@@ -201,11 +204,17 @@ pub fn sha256_file(path: &Path) -> Result<String, RecordError> {
         }
         hasher.update(&buffer[..n]);
     }
-    Ok(hasher
-        .finalize()
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect())
+    Ok(hex(&hasher.finalize()))
+}
+
+/// Lowercase hex SHA-256 of `bytes` (for [`DemoMeta::robot_sha256`] of a robot description
+/// held in memory, such as herd-sim's bundled one).
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    hex(&Sha256::digest(bytes))
+}
+
+fn hex(digest: &[u8]) -> String {
+    digest.iter().map(|b| format!("{b:02x}")).collect()
 }
 
 #[cfg(test)]
@@ -222,6 +231,18 @@ mod tests {
         assert_eq!(map["generator.noise"], "0.1");
         let back = DemoMeta::from_map(Path::new("x.mcap"), &map).unwrap();
         assert_eq!(back, meta);
+    }
+
+    #[test]
+    fn sha256_of_bytes_and_of_a_file_agree() {
+        // FIPS 180-2, appendix B.1: SHA-256("abc").
+        let abc = "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad";
+        assert_eq!(sha256_hex(b"abc"), abc);
+        let path = std::env::temp_dir().join(format!("herd-record-sha-{}.txt", std::process::id()));
+        std::fs::write(&path, b"abc").unwrap();
+        let from_file = sha256_file(&path);
+        std::fs::remove_file(&path).unwrap();
+        assert_eq!(from_file.unwrap(), abc);
     }
 
     #[test]

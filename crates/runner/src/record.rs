@@ -10,7 +10,7 @@
 use std::path::Path;
 
 use herd_core::{ActionSpace, EnvSpec, Episode, Policy};
-use herd_record::{DemoMeta, DemoWriter, EpisodeKind, SceneFrame, WriteReport, sha256_file};
+use herd_record::{DemoMeta, DemoWriter, EpisodeKind, SceneFrame, WriteReport, sha256_hex};
 
 use crate::RunError;
 use crate::config::EnvConfig;
@@ -45,8 +45,12 @@ pub fn recording_meta(
     };
     match env {
         EnvConfig::Arm(arm) => {
-            meta.robot = arm.robot.urdf.display().to_string();
-            meta.robot_sha256 = sha256_file(&arm.robot.urdf)?;
+            let urdf = arm
+                .robot
+                .urdf_source()
+                .map_err(|e| RunError::Env(e.to_string()))?;
+            meta.robot = urdf.label.display().to_string();
+            meta.robot_sha256 = sha256_hex(urdf.text.as_bytes());
             meta.step_duration_ns = (arm.physics.control_period * 1e9).round() as u64;
         }
         EnvConfig::Pendulum => meta.step_duration_ns = 50_000_000,

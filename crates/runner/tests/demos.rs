@@ -1,8 +1,6 @@
 //! A demo file goes through the run's demo buffer unchanged: MCAP → `Demos::load` (validation,
 //! demo buffer) → the buffer's episodes → MCAP gives the same bytes.
 
-use std::path::{Path, PathBuf};
-
 use herd_core::Env;
 use herd_demos::{DemoOptions, generate, write_demo_file};
 use herd_record::{DemoWriter, Expect, ReadMode, read_demo_file};
@@ -10,14 +8,9 @@ use herd_runner::config::{DemoSettings, EnvConfig};
 use herd_runner::demos::Demos;
 use herd_sim::{ArmEnv, ArmEnvConfig, Task};
 
-fn workspace() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
 #[test]
 fn mcap_to_demo_buffer_to_mcap_is_byte_identical() {
-    let mut arm = ArmEnvConfig::for_task(Task::PickPlace);
-    arm.robot.urdf = workspace().join("configs/robots/panda.urdf");
+    let arm = ArmEnvConfig::for_task(Task::PickPlace);
     let options = DemoOptions {
         record_scene: false,
         ..Default::default()

@@ -1,25 +1,18 @@
 //! Recording: `eval --record` writes what it scored (arm episodes with their scenes), and the
 //! driving track's hand-coded driver makes demo files that a Zuo et al. run loads.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use herd_record::{EpisodeKind, Expect, ReadMode, read_demo_file};
 use herd_runner::config::{EnvConfig, TrainConfig};
 use herd_runner::train::{RunOptions, train};
 
-fn workspace() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-/// A Reach run of a single tiny epoch, robot resolved against the workspace root.
+/// A Reach run of a single tiny epoch (the bundled robot).
 fn reach_tiny() -> TrainConfig {
-    let urdf = workspace().join("configs/robots/panda.urdf");
-    let text = format!(
-        r#"
+    let text = r#"
 [env]
 kind = "arm"
 task = "reach"
-robot = {{ urdf = {urdf:?} }}
 [algo]
 kind = "ddpg"
 hidden = [16, 16]
@@ -33,9 +26,8 @@ n_batches = 2
 batch_size = 32
 n_test_rollouts = 1
 seed = 4
-"#
-    );
-    TrainConfig::from_toml(&text, Path::new("reach_tiny.toml")).unwrap()
+"#;
+    TrainConfig::from_toml(text, Path::new("reach_tiny.toml")).unwrap()
 }
 
 #[test]

@@ -13,12 +13,7 @@ fn main() {
         .expect("task");
     let out = args.next().unwrap_or_else(|| format!("{task}.png"));
     let seed: u64 = args.next().map(|s| s.parse().expect("seed")).unwrap_or(0);
-    let mut config = ArmEnvConfig::for_task(task);
-    config.robot.urdf = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../configs/robots/panda.urdf"
-    )
-    .into();
+    let config = ArmEnvConfig::for_task(task);
     let mut env = ArmEnv::new(config).expect("env");
     env.reset(Some(seed));
     env.render_png(std::path::Path::new(&out)).expect("render");

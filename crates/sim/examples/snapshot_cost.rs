@@ -7,12 +7,7 @@ use herd_core::Env;
 use herd_sim::{ArmEnv, ArmEnvConfig, Task};
 
 fn main() {
-    let mut config = ArmEnvConfig::for_task(Task::PickPlace);
-    config.robot.urdf = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../configs/robots/panda.urdf"
-    )
-    .into();
+    let config = ArmEnvConfig::for_task(Task::PickPlace);
     let mut env = ArmEnv::new(config).expect("env");
     env.reset(Some(0));
     for _ in 0..10 {

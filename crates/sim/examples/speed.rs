@@ -9,11 +9,6 @@ fn main() {
         .map(|s| s.parse().expect("steps"))
         .unwrap_or(2000);
     let mut config = ArmEnvConfig::default();
-    config.robot.urdf = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../configs/robots/panda.urdf"
-    )
-    .into();
     if let Ok(i) = std::env::var("HERD_SIM_ITERATIONS") {
         config.physics.solver_iterations = i.parse().expect("iterations");
     }

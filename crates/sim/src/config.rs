@@ -1,4 +1,7 @@
-use std::path::PathBuf;
+//! The configuration of an `ArmEnv`, and the bundled robot description.
+
+use std::borrow::Cow;
+use std::path::{Path, PathBuf};
 
 use herd_core::RewardKind;
 use serde::{Deserialize, Serialize};
@@ -211,9 +214,12 @@ impl ArmEnvConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RobotConfig {
-    /// URDF file. Default `configs/robots/panda.urdf`, relative to the working directory (the
-    /// crate's tests resolve it against the workspace root).
-    pub urdf: PathBuf,
+    /// URDF file replacing the bundled robot. Default none: the Panda-like arm of
+    /// `crates/sim/robots/panda.urdf`, embedded in the crate ([`PANDA_URDF`]), so a config
+    /// works from any directory. A relative path is read relative to the working directory
+    /// (herd-runner resolves it against the config file that names it).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub urdf: Option<PathBuf>,
     /// Arm base link, fixed to the world. Default `panda_link0`.
     pub base_link: String,
     /// Tool centre point link (tip of the IK chain). Default `panda_tcp`.
@@ -232,13 +238,59 @@ pub struct RobotConfig {
 impl Default for RobotConfig {
     fn default() -> Self {
         RobotConfig {
-            urdf: PathBuf::from("configs/robots/panda.urdf"),
+            urdf: None,
             base_link: "panda_link0".into(),
             tip_link: "panda_tcp".into(),
             finger_joints: ["panda_finger_joint1".into(), "panda_finger_joint2".into()],
             base_position: [0.0, 0.0, 0.4],
             rest_posture: vec![0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785],
         }
+    }
+}
+
+/// The bundled robot description (`crates/sim/robots/panda.urdf`, documented in
+/// `crates/sim/robots/README.md`): a 7-DoF Panda-like arm with a two-finger gripper, built
+/// from primitive shapes. [`RobotConfig::default`] names its links and joints.
+pub const PANDA_URDF: &str = include_str!("../robots/panda.urdf");
+
+/// The name the bundled robot goes by in error messages and demo metadata.
+pub const PANDA_URDF_LABEL: &str = "herd-sim/robots/panda.urdf (bundled)";
+
+/// A robot description's text and the name it goes by (a file path, or
+/// [`PANDA_URDF_LABEL`] for the bundled robot).
+#[derive(Debug, Clone, PartialEq)]
+pub struct UrdfSource {
+    /// The file the text was read from, or [`PANDA_URDF_LABEL`].
+    pub label: PathBuf,
+    /// The URDF document.
+    pub text: Cow<'static, str>,
+}
+
+impl RobotConfig {
+    /// The URDF text of this robot: the `urdf` file if one is set, else the bundled
+    /// [`PANDA_URDF`]. Errors name the file.
+    pub fn urdf_source(&self) -> Result<UrdfSource, SimError> {
+        match &self.urdf {
+            None => Ok(UrdfSource {
+                label: PathBuf::from(PANDA_URDF_LABEL),
+                text: Cow::Borrowed(PANDA_URDF),
+            }),
+            Some(path) => {
+                let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
+                    path: path.clone(),
+                    source,
+                })?;
+                Ok(UrdfSource {
+                    label: path.clone(),
+                    text: Cow::Owned(text),
+                })
+            }
+        }
+    }
+
+    /// The robot file as a path, if the config overrides the bundled robot.
+    pub fn urdf_path(&self) -> Option<&Path> {
+        self.urdf.as_deref()
     }
 }
 

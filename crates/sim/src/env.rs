@@ -1,3 +1,5 @@
+//! The arm environment: reset, step, observations, snapshots.
+
 use herd_core::{ActionSpace, Env, EnvSpec, GoalObs, GoalReward, Info, RewardKind, Step};
 use herd_kinematics::{Chain, IkSettings, IkSolver, IkTarget, JointLimit};
 use rand::{Rng, SeedableRng};
@@ -34,7 +36,7 @@ pub(crate) struct TaskState {
 
 /// One arm environment: the rapier world of a task, its Cartesian controller and its goals.
 ///
-/// Observations follow REFERENCE §1 (Fetch): for object tasks `[grip_pos(3), object_pos(3n),
+/// Observations follow Fetch (docs/fetch-tasks.md): for object tasks `[grip_pos(3), object_pos(3n),
 /// object_rel_pos(3n), fingers(2), object_rot(3n), object_velp(3n), object_velr(3n),
 /// grip_velp(3), finger_vel(2)]` (25-d for one object, `10 + 15 n` for Stack), for Reach
 /// `[grip_pos, fingers, grip_velp, finger_vel]` (10-d); velocities are multiplied by the step
@@ -63,8 +65,14 @@ impl ArmEnv {
         let robot = &config.robot;
         // The URDF is checked here first: the chain builder and the rapier loader assume a
         // well-formed tree.
-        crate::robot::read_urdf(&robot.urdf, robot)?;
-        let chain = Chain::from_urdf_file(&robot.urdf, &robot.base_link, &robot.tip_link)?;
+        let source = robot.urdf_source()?;
+        crate::robot::read_urdf(&source, robot)?;
+        let chain = Chain::from_urdf_str(
+            &source.text,
+            &source.label.display().to_string(),
+            &robot.base_link,
+            &robot.tip_link,
+        )?;
         let dof = chain.dof();
         let limits = chain.limits().to_vec();
         let joint_names = chain.joint_names().to_vec();
@@ -365,6 +373,8 @@ impl ArmEnv {
     }
 
     /// Renders the current state to a PNG (front and top orthographic views side by side).
+    /// Feature `render`.
+    #[cfg(feature = "render")]
     pub fn render_png(&self, path: &std::path::Path) -> Result<(), SimError> {
         crate::render::render_png(&self.scene(), path)
     }

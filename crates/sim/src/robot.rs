@@ -9,7 +9,7 @@ use rapier3d::prelude::*;
 use rapier3d_urdf::urdf_rs::{self, JointType};
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
 
-use crate::{GainsConfig, ObjectsConfig, RobotConfig, SimError};
+use crate::{GainsConfig, ObjectsConfig, RobotConfig, SimError, UrdfSource};
 
 /// Where the arm lives in the physics world.
 #[derive(Debug, Clone)]
@@ -31,12 +31,12 @@ pub(crate) struct ArmHandles {
 
 /// Reads and checks the URDF: a parseable document, every joint naming defined links, each link
 /// with at most one parent joint and no loops, and the named base, tip and finger elements.
-pub(crate) fn read_urdf(path: &Path, config: &RobotConfig) -> Result<urdf_rs::Robot, SimError> {
-    let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    let robot = urdf_rs::read_from_string(&text).map_err(|e| SimError::Urdf {
+pub(crate) fn read_urdf(
+    source: &UrdfSource,
+    config: &RobotConfig,
+) -> Result<urdf_rs::Robot, SimError> {
+    let path = source.label.as_path();
+    let robot = urdf_rs::read_from_string(&source.text).map_err(|e| SimError::Urdf {
         path: path.to_path_buf(),
         message: e.to_string(),
     })?;

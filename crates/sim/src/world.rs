@@ -364,8 +364,9 @@ impl World {
     /// Builds the scenery of `config.task` and inserts the robot of `config.robot`, after
     /// checking the URDF and its arm chain (`arm_joints`, from herd-kinematics).
     pub fn build(config: &ArmEnvConfig, arm_joints: &[String]) -> Result<World, crate::SimError> {
-        let path = config.robot.urdf.as_path();
-        let robot = crate::robot::read_urdf(path, &config.robot)?;
+        let source = config.robot.urdf_source()?;
+        let path = source.label.as_path();
+        let robot = crate::robot::read_urdf(&source, &config.robot)?;
         let (mut physics, table, table_top, table_half_extents, objects, object_shape) =
             World::scenery(config);
         let arm = crate::robot::insert_robot(

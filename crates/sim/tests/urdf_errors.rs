@@ -12,12 +12,12 @@ fn write(name: &str, text: &str) -> std::path::PathBuf {
 }
 
 fn panda() -> String {
-    std::fs::read_to_string(common::urdf()).unwrap()
+    herd_sim::PANDA_URDF.to_string()
 }
 
 fn error_for(path: std::path::PathBuf) -> String {
     let mut config = common::config(Task::PickPlace);
-    config.robot.urdf = path;
+    config.robot.urdf = Some(path);
     match ArmEnv::new(config) {
         Ok(_) => panic!("the file should be refused"),
         Err(e) => e.to_string(),
@@ -83,7 +83,7 @@ fn missing_tip_link_or_finger_joint_names_the_element() {
         "{message}"
     );
     let mut config = common::config(Task::PickPlace);
-    config.robot.urdf = "/nonexistent/robot.urdf".into();
+    config.robot.urdf = Some("/nonexistent/robot.urdf".into());
     let message = ArmEnv::new(config).err().unwrap().to_string();
     assert!(message.contains("/nonexistent/robot.urdf"), "{message}");
 }
@@ -97,7 +97,7 @@ fn the_robot_is_a_config_value_not_a_constant() {
         .replace("<mimic joint=\"arm_finger_joint1\"/>", "");
     let path = write("renamed_arm.urdf", &text);
     let mut config = common::config(Task::PickPlace);
-    config.robot.urdf = path;
+    config.robot.urdf = Some(path);
     config.robot.base_link = "arm_link0".into();
     config.robot.tip_link = "arm_tcp".into();
     config.robot.finger_joints = ["arm_finger_joint1".into(), "arm_finger_joint2".into()];
@@ -118,7 +118,8 @@ fn the_robot_is_a_config_value_not_a_constant() {
 #[test]
 fn another_serial_arm_loads_and_tracks_the_tool() {
     let mut config = common::config(Task::PickPlace);
-    config.robot.urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/six_dof_arm.urdf").into();
+    config.robot.urdf =
+        Some(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/six_dof_arm.urdf").into());
     config.robot.base_link = "base_link".into();
     config.robot.tip_link = "tcp".into();
     config.robot.finger_joints = ["finger_left_joint".into(), "finger_right_joint".into()];

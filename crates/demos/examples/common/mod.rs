@@ -1,18 +1,12 @@
-//! Shared by the measure and trace examples: a task's config with the workspace's robot, and
-//! the Slide tuning knobs read from the environment.
+//! Shared by the measure and trace examples: a task's config (the bundled robot), and the
+//! Slide tuning knobs read from the environment.
 
 use herd_demos::ScriptParams;
 use herd_sim::{ArmEnvConfig, Task};
 
-/// The default config of `task` with the robot resolved against the workspace root.
+/// The default config of `task`.
 pub fn config(task: Task) -> ArmEnvConfig {
-    let mut config = ArmEnvConfig::for_task(task);
-    config.robot.urdf = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../configs/robots/panda.urdf"
-    )
-    .into();
-    config
+    ArmEnvConfig::for_task(task)
 }
 
 /// `ScriptParams::from_config`, with the Slide constants overridden by `HERD_SLIDE_CHASE_FAR`,

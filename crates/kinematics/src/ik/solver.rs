@@ -369,7 +369,7 @@ mod tests {
     use std::path::Path;
 
     fn panda_solver() -> IkSolver {
-        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/robots/panda.urdf");
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../sim/robots/panda.urdf");
         let chain = Chain::from_urdf_file(&path, "panda_link0", "panda_tcp").unwrap();
         IkSolver::new(chain, IkSettings::default())
     }

@@ -1,4 +1,4 @@
-//! Helpers shared by the integration tests: configs pointing at the workspace's robot, and a
+//! Helpers shared by the integration tests: default configs (the bundled robot), and a
 //! proportional Cartesian driver.
 //!
 //! For tuning, `config` reads optional overrides from the environment: `HERD_SIM_SUBSTEPS`,
@@ -10,17 +10,8 @@
 use herd_core::{Env, Step};
 use herd_sim::{ArmEnv, ArmEnvConfig, Task};
 
-pub fn urdf() -> std::path::PathBuf {
-    concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../configs/robots/panda.urdf"
-    )
-    .into()
-}
-
 pub fn config(task: Task) -> ArmEnvConfig {
     let mut config = ArmEnvConfig::for_task(task);
-    config.robot.urdf = urdf();
     if let Ok(s) = std::env::var("HERD_SIM_SUBSTEPS") {
         config.physics.substeps = s.parse().unwrap();
     }
