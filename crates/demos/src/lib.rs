@@ -68,6 +68,33 @@
 //! within the hand's room to the tool box's edge: 58–76 %; letting go by a fraction of the
 //! distance instead of one step's travel: 75–78 % (stopping point within 90–100 % of the
 //! distance); an approach gain of 2 (83.8 % over 1,000, with one diverged episode) or 3 (77 %).
+//!
+//! ## Quick start
+//!
+//! ```
+//! use herd_demos::{DemoOptions, generate};
+//! use herd_sim::{ArmEnvConfig, Task};
+//!
+//! let config = ArmEnvConfig::for_task(Task::PickPlace);
+//! let options = DemoOptions { record_scene: false, ..DemoOptions::default() };
+//! // 4 episodes, seed 0, on 2 threads, no progress callback.
+//! let demos = generate(&config, 4, 0, &options, 2, None)?;
+//! assert_eq!(demos.episodes.len(), 4);
+//! assert_eq!(demos.report.success_rate, 1.0);
+//! let first = &demos.episodes[0];
+//! assert!(first.is_demo && first.success());
+//! assert_eq!(first.observation_dim, 25);
+//!
+//! // The same seed gives the same demos, whatever the thread count.
+//! let again = generate(&config, 4, 0, &options, 1, None)?;
+//! assert_eq!(again.episodes, demos.episodes);
+//! # Ok::<(), herd_demos::DemoError>(())
+//! ```
+
+// The README's examples are doctests too.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;
 
 mod command;
 mod demonstrator;

@@ -22,6 +22,41 @@
 //! It depends only on herd-core (never on buffers, environments or the simulator) and knows
 //! no file format. Limitations: dense layers only; one process (no MPI-style gradient
 //! averaging — the normaliser's sums can still be merged).
+//!
+//! ## Quick start
+//!
+//! ```
+//! use herd_core::Batch;
+//! use herd_learner::{Ddpg, DdpgConfig};
+//!
+//! // A one-step task: reward -(a - 0.5)², every row terminal. The actor should learn a ≈ 0.5.
+//! let mut config = DdpgConfig::reference(2, 0, 1, 1);
+//! (config.hidden, config.action_l2, config.target_clip) = (vec![32, 32], 0.0, None);
+//! config.norm.enabled = false;
+//! let mut ddpg = Ddpg::new(config)?;
+//! let mut batch = Batch::with_capacity(2, 0, 1, 64);
+//! for i in 0..64 {
+//!     let a = -1.0 + 2.0 * i as f32 / 63.0;
+//!     batch.observations.extend([0.3, -0.2]);
+//!     batch.next_observations.extend([0.3, -0.2]);
+//!     batch.actions.push(a);
+//!     batch.rewards.push(-(a - 0.5) * (a - 0.5));
+//!     batch.terminated.push(1.0);
+//!     batch.is_demo.push(false);
+//! }
+//! for _ in 0..400 {
+//!     let stats = ddpg.update(&batch, false)?;
+//!     assert!(stats.critic_loss.is_finite());
+//!     ddpg.update_target();
+//! }
+//! let mut action = [0.0f32];
+//! ddpg.act(&[0.3, -0.2], &[], 1, &mut action, None);
+//! assert!((action[0] - 0.5).abs() < 0.15, "learned action {}", action[0]);
+//! // The whole state travels as named tensors (weights, optimiser moments, normalisers).
+//! let state = ddpg.export_tensors();
+//! assert!(!state.is_empty());
+//! # Ok::<(), herd_learner::LearnerError>(())
+//! ```
 
 mod adam;
 pub mod bench;

@@ -21,6 +21,42 @@
 //!
 //! It may depend on every library crate of herd (herd-demos for the arm's scene drawing); nothing depends on it but xtask and the
 //! workspace tests. Limitations: one process (no MPI-style workers).
+//!
+//! ## Quick start
+//!
+//! ```
+//! use herd_runner::config::TrainConfig;
+//! use herd_runner::train::{RunOptions, train};
+//!
+//! // DQN + HER on 4-bit flipping, two small epochs.
+//! let config = TrainConfig::from_toml(r#"
+//!     [env]
+//!     kind = "bit_flip"
+//!     n = 4
+//!     [algo]
+//!     kind = "dqn"
+//!     hidden = [32]
+//!     [her]
+//!     strategy = "future"
+//!     [training]
+//!     n_epochs = 2
+//!     n_cycles = 5
+//!     n_batches = 10
+//!     batch_size = 32
+//!     n_test_rollouts = 5
+//! "#, std::path::Path::new("bitflip4.toml"))?;
+//! let run = std::env::temp_dir().join(format!("herd-runner-readme-{}", std::process::id()));
+//! let summary = train(&config, &run, &RunOptions::default())?;
+//! assert_eq!(summary.epochs, 2);
+//! assert!(run.join("progress.csv").is_file() && run.join("latest.safetensors").is_file());
+//! std::fs::remove_dir_all(&run).ok();
+//! # Ok::<(), herd_runner::RunError>(())
+//! ```
+
+// The README's examples are doctests too.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;
 
 pub mod agent;
 pub mod checkpoint;

@@ -3,7 +3,8 @@
 //! This crate owns the robot world the demonstrator and the learner live in: a URDF arm with a
 //! parallel two-finger gripper simulated in rapier3d (multibody, real contacts and friction,
 //! nothing attached to the hand), its Cartesian controller, and the Fetch manipulation tasks
-//! of REFERENCE §1 plus block stacking (Nair et al. 2018).
+//! (Plappert et al. 2018; the contract is in the repository's `docs/fetch-tasks.md`) plus
+//! block stacking (Nair et al. 2018).
 //!
 //! * [`ArmEnv`] — one environment, built from an [`ArmEnvConfig`] (serde, unknown keys
 //!   rejected, every field documented with its default); implements [`herd_core::Env`]
@@ -15,10 +16,43 @@
 //!   [`ArmEnv::finger_opening`], [`ArmEnv::object_positions`], [`ArmEnv::desired_goal`],
 //!   [`ArmEnv::max_episode_steps`], [`ArmEnv::joint_state`].
 //! * [`Task`] — `reach`, `push`, `slide`, `pick_place`, `stack` (snake_case, [`std::str::FromStr`]).
-//! * [`VecEnv`] — several environments stepped in parallel on a rayon pool of explicit size.
+//! * `VecEnv` (feature `parallel`) — several environments stepped in parallel on a rayon pool
+//!   of explicit size.
 //! * [`Scene`] — plain serde data of every shape (links, fingers, table, objects, goal
-//!   markers) for recordings; [`render_png`] draws front and top orthographic views.
-//! * [`bench`](mod@bench) — environment steps per second per task, for `cargo xtask bench`.
+//!   markers) for recordings; `render_png` (feature `render`) draws front and top
+//!   orthographic views.
+//! * `bench` (feature `bench`) — environment steps per second per task, for `cargo xtask bench`.
+//!
+//! ## Quick start
+//!
+//! ```
+//! use herd_core::Env;
+//! use herd_sim::{ArmEnv, ArmEnvConfig, Task};
+//!
+//! let mut env = ArmEnv::new(ArmEnvConfig::for_task(Task::PickPlace))?;
+//! let obs = env.reset(Some(0));
+//! assert_eq!(obs.observation.len(), 25); // Fetch's layout for one object
+//! assert_eq!(obs.desired_goal.len(), 3);
+//!
+//! // Open the fingers and move the hand toward the block for a few steps.
+//! let start = env.gripper_position();
+//! let block = env.object_positions()[0];
+//! for _ in 0..5 {
+//!     let hand = env.gripper_position();
+//!     let toward = |k: usize| ((block[k] - hand[k]) / 0.05).clamp(-1.0, 1.0) as f32;
+//!     let step = env.step(&[toward(0), toward(1), 0.0, 1.0]);
+//!     assert_eq!(step.reward, -1.0); // sparse: the block is not at its goal
+//! }
+//! let moved = (0..2).map(|k| (env.gripper_position()[k] - start[k]).abs()).sum::<f64>();
+//! assert!(moved > 0.01, "the hand moved {moved} m in the plane");
+//!
+//! // The full state can be saved and restored bit for bit.
+//! let snapshot = env.snapshot();
+//! let a = env.step(&[0.5, 0.0, 0.0, 1.0]);
+//! env.restore(&snapshot)?;
+//! assert_eq!(env.step(&[0.5, 0.0, 0.0, 1.0]), a);
+//! # Ok::<(), herd_sim::SimError>(())
+//! ```
 //!
 //! ## World, frames and units
 //! Z up, metres, kilograms, seconds; gravity (0, 0, -9.81). The floor is z = 0. The table is
@@ -82,29 +116,39 @@
 //! every arm result in the README was measured with these limits. [`herd_core::Env::step`]
 //! panics on an action of the wrong length (use [`ArmEnv::try_step`] for an error).
 
+// The README's examples are doctests too.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;
+
+#[cfg(feature = "bench")]
 pub mod bench;
 mod config;
 mod env;
 mod error;
+#[cfg(feature = "render")]
 mod render;
 mod reward;
 mod robot;
 mod scene;
 mod snapshot;
 mod task;
+#[cfg(feature = "parallel")]
 mod vec_env;
 mod world;
 
 pub use config::{
     ActionMode, ArmEnvConfig, ControlConfig, GainsConfig, ObjectsConfig, PhysicsConfig,
-    RewardConfig, RobotConfig,
+    PANDA_URDF, PANDA_URDF_LABEL, RewardConfig, RobotConfig, UrdfSource,
 };
 pub use env::ArmEnv;
 pub use error::SimError;
+#[cfg(feature = "render")]
 pub use render::render_png;
 pub use reward::GoalDistance;
 pub use scene::{Scene, SceneShape, ShapeKind};
 pub use snapshot::Snapshot;
 pub use task::{Task, TaskParams};
+#[cfg(feature = "parallel")]
 pub use vec_env::VecEnv;
 pub use world::{ObjectShape, ObjectState};
