@@ -6,7 +6,7 @@
 //!
 //! * **headers** — a member's crate root (`lib.rs`, or `main.rs` for a binary) does not open
 //!   with a `//!` block of at least [`MIN_HEADER_LINES`] lines that says what the crate owns,
-//!   what it must not depend on and its limitations (STYLE.md habit 1);
+//!   what it must not depend on and its limitations (ARCHITECTURE.md);
 //! * **sections** — a member has no heading in `ARCHITECTURE.md` naming its package, or a
 //!   heading names a `herd-*` package that is not a member without saying `(planned)`;
 //! * **graph** — the dependency edges between our packages differ from the graph declared in
@@ -17,10 +17,18 @@
 //!   `herd-core -> (none)`); ```` ```dev-dependency-graph ```` holds the edges that exist only
 //!   as `[dev-dependencies]`, lines only for members that have some. The cycle check runs on
 //!   both kinds together: a dev-dependency back up the graph is refused too;
-//! * **invariants** — the dependency rules of STYLE.md / ARCHITECTURE.md are broken: see
+//! * **invariants** — the dependency rules of ARCHITECTURE.md are broken: see
 //!   [`NO_HERD_DEPS`], [`CORE_ALLOWED`], [`NEVER_DEPENDS`], [`TOP_LEVEL`] (checked on normal
 //!   and dev dependencies) and [`RESTRICTED`] (checked on normal dependencies only: tests may parse
 //!   TOML or use `tempfile`, shipped library code may not).
+//!
+//! * **citations** — a file of the repository (`*.rs`, `*.toml`, `*.md`, outside `target/`)
+//!   names a `*.md` document that does not exist (relative to the repository root or to the
+//!   citing file), or cites one of the documents that live outside the repository
+//!   ([`OUTSIDE_DOCUMENTS`]): every fact the code relies on is cited to a paper, a public
+//!   source or a file under `docs/`;
+//! * **module headers** — a non-test module of a member (`src/**/*.rs`) does not open with a
+//!   `//!` line saying what it holds.
 //!
 //! The checker functions are pure (text in, messages out) and are unit-tested below on small
 //! synthetic inputs, so each check can be seen to fail.
@@ -73,6 +81,14 @@ const RESTRICTED: [(&str, &[&str]); 9] = [
     ("anyhow", &["xtask"]),
     ("clap", &["xtask"]),
 ];
+
+/// Names of documents outside the repository that no file may cite (the checker builds the
+/// strings at run time, so that this file does not cite them either).
+const OUTSIDE_DOCUMENTS: [&[&str]; 3] = [&["REFERENCE", ".md"], &["STYLE", ".md"], &["shared/", "seeds"]];
+
+/// Directories the citation check does not read: build output, version control, and the
+/// downstream crate's own build output.
+const SKIPPED_DIRS: [&str; 3] = ["target", ".git", "runs"];
 
 /// Info strings of the two fenced graph blocks in `ARCHITECTURE.md`.
 const GRAPH_BLOCK: &str = "dependency-graph";
@@ -554,9 +570,136 @@ fn assert_tidy(what: &str, problems: Vec<String>) {
     );
 }
 
+/// The `*.md` paths a text names: maximal runs of path characters ending in `.md` (not part
+/// of a URL, which is a public source and not checked here).
+fn cited_markdown(text: &str) -> Vec<&str> {
+    let is_path = |c: char| c.is_ascii_alphanumeric() || "_-./".contains(c);
+    let mut found = Vec::new();
+    for (end, _) in text.match_indices(".md") {
+        let stop = end + 3;
+        if text[stop..].chars().next().is_some_and(|c| c.is_ascii_alphanumeric() || c == '_') {
+            continue; // `.mdx`, `.md_`: another extension
+        }
+        let start = text[..end]
+            .char_indices()
+            .rev()
+            .take_while(|&(_, c)| is_path(c))
+            .last()
+            .map_or(end, |(i, _)| i);
+        let path = &text[start..stop];
+        let word_start = text[..start]
+            .rfind(|c: char| c.is_whitespace() || "(<`\"'[".contains(c))
+            .map_or(0, |i| i + 1);
+        if path.len() <= 3 || path.starts_with('/') || text[word_start..stop].contains("://") {
+            continue; // a bare extension, a glob's tail or an absolute path, or a URL
+        }
+        found.push(path.trim_start_matches("./"));
+    }
+    found
+}
+
+/// Checks the citations of one file (`label`, at `dir` relative to the root): every cited
+/// `*.md` exists per `exists` (given a path relative to the root), relative to the root or to
+/// `dir`, and no outside document is named.
+fn check_citations(
+    label: &str,
+    dir: &Path,
+    text: &str,
+    exists: &dyn Fn(&Path) -> bool,
+) -> Vec<String> {
+    let mut problems = Vec::new();
+    for parts in OUTSIDE_DOCUMENTS {
+        let name = parts.concat();
+        if text.contains(&name) {
+            problems.push(format!(
+                "{label}: cites `{name}`, which is not in the repository; cite a paper, a public \
+                 source or a file under docs/"
+            ));
+        }
+    }
+    for path in cited_markdown(text) {
+        if !exists(Path::new(path)) && !exists(&dir.join(path)) {
+            problems.push(format!("{label}: cites `{path}`, which does not exist"));
+        }
+    }
+    problems
+}
+
+/// Checks that a non-test module (`label`) opens with a `//!` line.
+fn check_module_header(label: &str, text: &str) -> Vec<String> {
+    let first = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("");
+    if first.trim_start().starts_with("//!") {
+        Vec::new()
+    } else {
+        vec![format!(
+            "{label}: does not open with a `//!` line saying what the module holds"
+        )]
+    }
+}
+
+/// Files under `dir` (relative to `root`) with one of `extensions`, skipping [`SKIPPED_DIRS`],
+/// sorted.
+fn files_under(root: &Path, dir: &Path, extensions: &[&str], out: &mut Vec<PathBuf>) {
+    let Ok(entries) = fs::read_dir(root.join(dir)) else {
+        return;
+    };
+    let mut entries: Vec<_> = entries.filter_map(|e| e.ok()).collect();
+    entries.sort_by_key(|e| e.file_name());
+    for entry in entries {
+        let name = entry.file_name();
+        let rel = dir.join(&name);
+        let path = entry.path();
+        if path.is_dir() {
+            if !SKIPPED_DIRS.iter().any(|s| name == *s) {
+                files_under(root, &rel, extensions, out);
+            }
+        } else if path
+            .extension()
+            .and_then(|e| e.to_str())
+            .is_some_and(|e| extensions.contains(&e))
+        {
+            out.push(rel);
+        }
+    }
+}
+
 // ---------------------------------------------------------------------------------------
 // The checks on this workspace
 // ---------------------------------------------------------------------------------------
+
+#[test]
+fn every_cited_document_is_in_the_repository() {
+    let root = workspace_root();
+    let mut files = Vec::new();
+    files_under(&root, Path::new(""), &["rs", "toml", "md"], &mut files);
+    assert!(files.len() > 50, "tidy: found only {} files", files.len());
+    let this_file = Path::new("tests").join("tidy.rs");
+    let exists = |p: &Path| root.join(p).is_file();
+    let mut problems = Vec::new();
+    for file in files.iter().filter(|f| **f != this_file) {
+        let text = read(&root, file);
+        let dir = file.parent().unwrap_or(Path::new(""));
+        problems.extend(check_citations(&file.display().to_string(), dir, &text, &exists));
+    }
+    assert_tidy("citations", problems);
+}
+
+#[test]
+fn every_module_opens_with_a_header() {
+    let (root, members) = workspace_members();
+    let mut problems = Vec::new();
+    for member in &members {
+        let mut files = Vec::new();
+        files_under(&root, &member.dir.join("src"), &["rs"], &mut files);
+        for file in files {
+            problems.extend(check_module_header(
+                &file.display().to_string(),
+                &read(&root, &file),
+            ));
+        }
+    }
+    assert_tidy("module headers", problems);
+}
 
 #[test]
 fn crate_roots_open_with_a_header() {
@@ -653,6 +796,39 @@ fn manifest(name: &str, deps: &[&str], dev_deps: &[&str]) -> Manifest {
         dev_deps: dev_deps.iter().map(|d| d.to_string()).collect(),
         ..Manifest::default()
     }
+}
+
+#[test]
+fn check_citations_catches_missing_and_outside_documents() {
+    let exists = |p: &Path| {
+        [Path::new("docs/ddpg-her.md"), Path::new("crates/sim/robots/README.md")].contains(&p)
+    };
+    let dir = Path::new("crates/sim");
+    let ok = "see docs/ddpg-her.md and robots/README.md, or https://example.org/notes.md";
+    assert_eq!(check_citations("a.rs", dir, ok, &exists), Vec::<String>::new());
+    let missing = check_citations("a.rs", dir, "as docs/missing.md says", &exists);
+    assert_eq!(missing.len(), 1, "{missing:?}");
+    assert!(missing[0].contains("docs/missing.md"), "{missing:?}");
+    let outside = ["REFERENCE", ".md §2"].concat();
+    let problems = check_citations("b.toml", dir, &outside, &exists);
+    assert!(
+        problems.iter().any(|p| p.contains("not in the repository")),
+        "{problems:?}"
+    );
+    let seeds = ["../", "shared/", "seeds", "/001.txt"].concat();
+    assert_eq!(check_citations("c.md", dir, &seeds, &exists).len(), 1);
+    // Other extensions and bare `.md` are no citation.
+    assert!(check_citations("d.rs", dir, "a.mdx file; the .md suffix", &exists).is_empty());
+}
+
+#[test]
+fn check_module_header_wants_a_doc_line_first() {
+    assert!(check_module_header("m.rs", "//! What it holds.\nuse std::fs;\n").is_empty());
+    assert!(check_module_header("m.rs", "\n//! After a blank line.\n").is_empty());
+    let problems = check_module_header("m.rs", "use std::fs;\n//! too late\n");
+    assert_eq!(problems.len(), 1);
+    assert!(problems[0].contains("m.rs"), "{problems:?}");
+    assert_eq!(check_module_header("n.rs", "/// an item doc\nfn f() {}\n").len(), 1);
 }
 
 #[test]

@@ -10,7 +10,7 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::{BufferError, HerConfig, ReplayBuffer};
 
-/// Fetch episode shape: 50 steps, observation 25, goal 3, action 4 (REFERENCE.md §1).
+/// Fetch episode shape: 50 steps, observation 25, goal 3, action 4 (docs/fetch-tasks.md).
 pub const FETCH_HORIZON: usize = 50;
 pub const FETCH_OBSERVATION_DIM: usize = 25;
 pub const FETCH_GOAL_DIM: usize = 3;

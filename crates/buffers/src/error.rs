@@ -1,3 +1,5 @@
+//! The errors of the replay buffers (`BufferError`), each naming the buffer at fault.
+
 use herd_core::CoreError;
 use thiserror::Error;
 

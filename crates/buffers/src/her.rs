@@ -1,3 +1,5 @@
+//! Hindsight relabelling settings: the goal strategy and `replay_k` (docs/ddpg-her.md).
+
 use crate::BufferError;
 
 /// Where a relabelled goal comes from (HER, Andrychowicz et al.; SB3's `GoalSelectionStrategy`).
@@ -36,12 +38,12 @@ impl GoalStrategy {
 /// Hindsight relabelling options, applied when a batch is sampled.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HerConfig {
-    /// Goal source of relabelled rows. Default `Future` (REFERENCE.md §2).
+    /// Goal source of relabelled rows. Default `Future` (docs/ddpg-her.md).
     pub strategy: GoalStrategy,
     /// Ratio of relabelled to original goals; relabel probability is
     /// `future_p = 1 - 1 / (1 + replay_k)`. Default 4 (future_p = 0.8).
     pub replay_k: f32,
-    /// Seed 002's option: relabel rows of an episode only if its achieved goal moved more than
+    /// The student report's option (docs/experiments.md): relabel rows of an episode only if its achieved goal moved more than
     /// this distance (goal units, Euclidean) away from its initial value at some step of the
     /// episode. `None` (default): every episode is eligible.
     pub relabel_only_if_object_moved: Option<f32>,

@@ -1,3 +1,6 @@
+//! Zuo et al.'s integrated replay: `D_replay`, `D_demo`, `D_good`, `D_best` mixed in fixed
+//! proportions (docs/zuo.md).
+
 use herd_core::{Batch, Episode, GoalReward};
 use rand_chacha::ChaCha8Rng;
 
@@ -124,7 +127,7 @@ pub struct MixRows {
     pub good_source: GoodSource,
 }
 
-/// Zuo et al.'s integrated experience replay (REFERENCE.md §4, Algorithm 1).
+/// Zuo et al.'s integrated experience replay (docs/zuo.md; Algorithm 1 of the paper).
 ///
 /// * `replay` (`D_replay`): every self-generated episode, as a [`ReplayBuffer`] (HER applies).
 /// * `demo` (`D_demo`): the demonstration episodes, a second [`ReplayBuffer`]; its rows are

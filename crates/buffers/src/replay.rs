@@ -1,3 +1,5 @@
+//! The episode ring buffer with hindsight relabelling at sample time, and the demo buffer.
+
 use std::collections::VecDeque;
 use std::sync::Mutex;
 

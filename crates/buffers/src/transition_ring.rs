@@ -1,3 +1,5 @@
+//! A fixed-capacity ring of single transitions (the `D_good` / `D_best` buffers).
+
 use herd_core::{Batch, Episode};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;

@@ -1,4 +1,4 @@
-//! The HER convention of `ReplayBuffer::sample`, pinned (REFERENCE.md §2).
+//! The HER convention of `ReplayBuffer::sample`, pinned (docs/ddpg-her.md).
 
 mod common;
 

@@ -1,3 +1,5 @@
+//! A training batch: row-major transitions with a per-row demo mask.
+
 /// A batch of transitions for one update, row-major and flat.
 ///
 /// Row `i` is the transition `(observation, desired_goal, action) -> (reward,

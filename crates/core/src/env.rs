@@ -1,3 +1,5 @@
+//! Environment specification and the `Env`, `Policy` and `GoalReward` traits.
+
 use crate::{GoalObs, Step};
 
 /// The action space of an environment.

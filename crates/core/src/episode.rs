@@ -1,3 +1,5 @@
+//! One stored episode in the HER reference layout (`T + 1` states, `T` actions).
+
 use crate::error::check_len;
 use crate::{CoreError, EnvSpec, GoalObs, Step};
 

@@ -1,3 +1,5 @@
+//! The errors of herd-core (`CoreError`): mismatched lengths and non-finite values.
+
 use thiserror::Error;
 
 /// Errors raised when data handed to the vocabulary types does not fit their dimensions.

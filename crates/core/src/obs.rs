@@ -1,3 +1,5 @@
+//! Goal-conditioned observations and the result of one environment step.
+
 /// A goal-conditioned observation, as Gymnasium-Robotics returns it.
 ///
 /// Tasks without a goal (Pendulum, the driving track) leave both goal vectors empty.

@@ -1,3 +1,5 @@
+//! The scripted demonstrator as a `Policy`, with the imperfections `DemoOptions` asks for.
+
 use herd_core::{GoalObs, Policy};
 use herd_sim::Task;
 use rand::{Rng, SeedableRng};

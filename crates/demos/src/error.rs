@@ -1,3 +1,5 @@
+//! The errors of demo generation (`DemoError`).
+
 use std::path::PathBuf;
 
 use thiserror::Error;

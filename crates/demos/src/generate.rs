@@ -1,3 +1,5 @@
+//! Seeded demo generation on an explicit thread pool, independent of the thread count.
+
 use herd_core::{Env, Episode, Policy};
 use herd_record::SceneFrame;
 use herd_sim::{ActionMode, ArmEnv, ArmEnvConfig};

@@ -1,4 +1,4 @@
-//! Reading the Fetch observation layout of herd-sim (REFERENCE §1), for `n` objects:
+//! Reading the Fetch observation layout of herd-sim (docs/fetch-tasks.md), for `n` objects:
 //! `[grip_pos(3), object_pos(3n), object_rel_pos(3n), fingers(2), object_rot(3n),
 //! object_velp(3n), object_velr(3n), grip_velp(3), finger_vel(2)]`; Reach:
 //! `[grip_pos(3), fingers(2), grip_velp(3), finger_vel(2)]`. Velocities are per step (m per

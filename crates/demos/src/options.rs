@@ -1,3 +1,5 @@
+//! Options that spoil demos on purpose (noise, jitter, poor episodes) or filter them.
+
 use crate::DemoError;
 
 /// How imperfect the demonstrations are made, on purpose (the Q-filter of Nair et al. exists

@@ -1,3 +1,5 @@
+//! Converting herd-sim's `Scene` into herd-record's `SceneFrame`.
+
 use herd_record::{Pose, SceneFrame, Shape};
 use herd_sim::{Scene, ShapeKind};
 

@@ -28,7 +28,7 @@ fn expect(task: Task) -> Expect {
     Expect::from_spec(env.spec(), "cartesian")
 }
 
-/// The issue's bars: 95 % on Reach, Push, PickAndPlace and Stack-2, 80 % on Slide.
+/// The project's bars: 95 % on Reach, Push, PickAndPlace and Stack-2, 80 % on Slide.
 fn bar(task: Task) -> f64 {
     if task == Task::Slide { 0.80 } else { 0.95 }
 }
@@ -57,7 +57,7 @@ fn scripted_demonstrator_succeeds_on_every_task() {
     }
 }
 
-/// `HERD_LONG=1`: the measurement of the issue, 1,000 seeded episodes per task.
+/// `HERD_LONG=1`: the demonstrator's success measurement, 1,000 seeded episodes per task.
 #[test]
 fn long_scripted_success_over_a_thousand_episodes() {
     if std::env::var("HERD_LONG").is_err() {

@@ -1,10 +1,12 @@
+//! Bit flipping with `n` bits and its batched goal reward (docs/light-envs.md).
+
 use herd_core::{ActionSpace, Env, EnvSpec, GoalObs, GoalReward, Info, Step};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::EnvError;
 
-/// Bit flipping with `n` bits (Andrychowicz et al.'s HER toy task; seed 002).
+/// Bit flipping with `n` bits (Andrychowicz et al.'s HER toy task; docs/light-envs.md).
 ///
 /// * observation = achieved_goal = the current bits (`n` values 0.0 / 1.0), desired_goal = the
 ///   target bits. Both are drawn uniformly at reset; the target is redrawn while it equals the

@@ -1,3 +1,5 @@
+//! The errors of the light environments (`EnvError`).
+
 use thiserror::Error;
 
 /// Errors raised when an environment is built with invalid parameters.

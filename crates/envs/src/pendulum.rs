@@ -1,3 +1,5 @@
+//! Gymnasium's Pendulum-v1 (docs/light-envs.md).
+
 use std::f64::consts::PI;
 
 use herd_core::{ActionSpace, Env, EnvSpec, GoalObs, Info, Step};

@@ -1,3 +1,5 @@
+//! The errors of herd-kinematics (`KinematicsError`), naming the file and URDF element.
+
 use std::path::PathBuf;
 
 use thiserror::Error;

@@ -1,4 +1,4 @@
-//! DDPG as the HER reference implements it (REFERENCE.md §2), with the options of the papers
+//! DDPG as the HER reference implements it (docs/ddpg-her.md), with the options of the papers
 //! herd reproduces: TD3 (twin critics, target smoothing, delayed actor), Nair et al.'s
 //! behaviour-cloning loss and Q-filter, and Zuo et al.'s supervised margin loss on the critic.
 //!

@@ -1,3 +1,5 @@
+//! The errors of the learners (`LearnerError`).
+
 use thiserror::Error;
 
 /// Errors of the learners.

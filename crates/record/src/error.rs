@@ -1,3 +1,5 @@
+//! The errors of herd-record (`RecordError`) and what a salvage read skipped (`SkipReason`).
+
 use std::fmt;
 use std::path::PathBuf;
 

@@ -1,3 +1,5 @@
+//! The summary of a demo or recording file (`cargo xtask inspect`).
+
 use std::fmt;
 use std::path::{Path, PathBuf};
 

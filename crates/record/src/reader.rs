@@ -1,3 +1,5 @@
+//! Reading a demo file: validation against the environment, strict or salvage reads.
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 

@@ -1,3 +1,5 @@
+//! Writing a demo file atomically and deterministically (docs/demo-format.md).
+
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;

@@ -270,7 +270,7 @@ pub struct HerSettings {
     /// Relabelled goals per real goal: relabel probability `1 − 1/(1 + k)` [4].
     #[serde(default = "default_replay_k")]
     pub replay_k: f32,
-    /// Relabel only episodes whose achieved goal moved more than this (m); seed 002's option.
+    /// Relabel only episodes whose achieved goal moved more than this (m); the student report's option (docs/experiments.md).
     #[serde(default)]
     pub relabel_only_if_moved: Option<f32>,
 }
@@ -438,13 +438,30 @@ impl TrainConfig {
         Ok(config)
     }
 
-    /// Reads and parses a config file.
+    /// Reads and parses a config file. A top-level `base = "other.toml"` (relative to the
+    /// file) names a config this one inherits from: the base is loaded first (it may have a
+    /// base of its own; a cycle is refused, naming the files), then this file's keys are merged
+    /// in table by table, a value replacing the base's value of the same key. An arm
+    /// `[env.robot] urdf` is resolved relative to the file that names it.
     pub fn load(path: &Path) -> Result<Self, RunError> {
-        let text = std::fs::read_to_string(path).map_err(|e| RunError::Io {
-            path: path.to_path_buf(),
-            message: e.to_string(),
+        let text = read_config_text(path)?;
+        let table = parse_table(&text, path)?;
+        if !table.contains_key("base") && robot_urdf(&table).is_none() {
+            // Nothing to merge or resolve: parse the text itself, so that errors quote it.
+            return Self::from_toml(&text, path);
+        }
+        let merged = load_table(path, &mut Vec::new())?;
+        let text = toml::to_string(&merged).map_err(|e| RunError::Config {
+            file: path.to_path_buf(),
+            message: format!("the config merged with its base does not serialise: {e}"),
         })?;
-        Self::from_toml(&text, path)
+        Self::from_toml(&text, path).map_err(|e| match e {
+            RunError::Config { file, message } => RunError::Config {
+                file,
+                message: format!("{message} (in the config as resolved from its `base` files)"),
+            },
+            other => other,
+        })
     }
 
     /// The config as TOML (stored in run directories and checkpoints).
@@ -516,6 +533,91 @@ impl TrainConfig {
             ),
             (EnvConfig::BitFlip { n }, _) if *n == 0 => bad("env.n", "needs at least one bit"),
             _ => Ok(()),
+        }
+    }
+}
+
+fn read_config_text(path: &Path) -> Result<String, RunError> {
+    std::fs::read_to_string(path).map_err(|e| RunError::Io {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })
+}
+
+fn parse_table(text: &str, path: &Path) -> Result<toml::Table, RunError> {
+    text.parse::<toml::Table>().map_err(|e| RunError::Config {
+        file: path.to_path_buf(),
+        message: e.to_string(),
+    })
+}
+
+/// `env.robot.urdf` of a config table, if it names one.
+fn robot_urdf(table: &toml::Table) -> Option<&toml::Value> {
+    table.get("env")?.get("robot")?.get("urdf")
+}
+
+/// The table of the config file `path` with its `base` chain merged in and its robot path
+/// resolved against its directory; `chain` holds the files being loaded (cycle check).
+fn load_table(path: &Path, chain: &mut Vec<PathBuf>) -> Result<toml::Table, RunError> {
+    let config_error = |message: String| RunError::Config {
+        file: path.to_path_buf(),
+        message,
+    };
+    // Canonical paths identify a file however it is reached; a file that cannot be
+    // canonicalised does not exist, which reading it reports.
+    let identity = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
+    if let Some(first) = chain.iter().position(|p| *p == identity) {
+        let cycle: Vec<String> = chain[first..]
+            .iter()
+            .chain(std::iter::once(&identity))
+            .map(|p| p.display().to_string())
+            .collect();
+        return Err(config_error(format!(
+            "`base` files form a cycle: {}",
+            cycle.join(" -> ")
+        )));
+    }
+    let text = read_config_text(path)?;
+    let mut table = parse_table(&text, path)?;
+    let dir = path.parent().unwrap_or(Path::new(""));
+    if let Some(toml::Value::Table(env)) = table.get_mut("env")
+        && let Some(toml::Value::Table(robot)) = env.get_mut("robot")
+        && let Some(urdf) = robot.get_mut("urdf")
+    {
+        let toml::Value::String(name) = urdf else {
+            return Err(config_error(
+                "field `env.robot.urdf`: expected a path string".into(),
+            ));
+        };
+        let resolved = dir.join(&*name);
+        *name = resolved.to_str().map(str::to_string).ok_or_else(|| {
+            config_error("field `env.robot.urdf`: the resolved path is not UTF-8".into())
+        })?;
+    }
+    let Some(base) = table.remove("base") else {
+        return Ok(table);
+    };
+    let toml::Value::String(base) = base else {
+        return Err(config_error(
+            "field `base`: expected the path of a config file, relative to this one".into(),
+        ));
+    };
+    chain.push(identity);
+    let mut merged = load_table(&dir.join(base), chain)?;
+    chain.pop();
+    merge_tables(&mut merged, table);
+    Ok(merged)
+}
+
+/// Merges `over` into `base`: a table merges with a table key by key (recursively), any other
+/// value replaces the base's value.
+fn merge_tables(base: &mut toml::Table, over: toml::Table) {
+    for (key, value) in over {
+        match (base.get_mut(&key), value) {
+            (Some(toml::Value::Table(into)), toml::Value::Table(from)) => merge_tables(into, from),
+            (_, value) => {
+                base.insert(key, value);
+            }
         }
     }
 }
@@ -599,6 +701,98 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(err.contains("demos.reset_fraction"), "{err}");
+    }
+
+    fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+        let path = dir.join(name);
+        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+        std::fs::write(&path, text).unwrap();
+        path
+    }
+
+    #[test]
+    fn base_is_merged_table_by_table_and_resolved_relative_to_the_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let root = dir.path();
+        write(
+            root,
+            "arm.toml",
+            "[env]\nkind = \"arm\"\ntask = \"push\"\n[algo]\nkind = \"ddpg\"\n\
+             [training]\nn_epochs = 7\nbatch_size = 64\n",
+        );
+        let child = write(
+            root,
+            "sub/child.toml",
+            "base = \"../arm.toml\"\n[env]\ntask = \"reach\"\n[training]\nn_epochs = 3\n",
+        );
+        let c = TrainConfig::load(&child).unwrap();
+        let EnvConfig::Arm(arm) = &c.env else {
+            panic!("{:?}", c.env)
+        };
+        assert_eq!(arm.task, herd_sim::Task::Reach);
+        assert_eq!((c.training.n_epochs, c.training.batch_size), (3, 64));
+        // The same keys written out in one file give the same config.
+        let flat = write(
+            root,
+            "flat.toml",
+            "[env]\nkind = \"arm\"\ntask = \"reach\"\n[algo]\nkind = \"ddpg\"\n\
+             [training]\nn_epochs = 3\nbatch_size = 64\n",
+        );
+        assert_eq!(TrainConfig::load(&flat).unwrap(), c);
+
+        // A robot file named in the base resolves against the base's directory, one named in
+        // the child against the child's.
+        write(
+            root,
+            "robot_base.toml",
+            "[env]\nkind = \"arm\"\nrobot = { urdf = \"robots/a.urdf\" }\n[algo]\nkind = \"ddpg\"\n",
+        );
+        let inherits = write(root, "sub/inherits.toml", "base = \"../robot_base.toml\"\n");
+        let c = TrainConfig::load(&inherits).unwrap();
+        let EnvConfig::Arm(arm) = &c.env else {
+            panic!()
+        };
+        // (`sub/../robot_base.toml` names the base, so its directory is `sub/..`.)
+        assert_eq!(arm.robot.urdf, Some(root.join("sub/../robots/a.urdf")));
+        let own = write(
+            root,
+            "sub/own.toml",
+            "base = \"../robot_base.toml\"\n[env.robot]\nurdf = \"b.urdf\"\n",
+        );
+        let c = TrainConfig::load(&own).unwrap();
+        let EnvConfig::Arm(arm) = &c.env else {
+            panic!()
+        };
+        assert_eq!(arm.robot.urdf, Some(root.join("sub/b.urdf")));
+    }
+
+    #[test]
+    fn base_cycles_and_missing_bases_are_refused_naming_the_files() {
+        let dir = tempfile::tempdir().unwrap();
+        let a = write(dir.path(), "a.toml", "base = \"b.toml\"\n");
+        write(dir.path(), "b.toml", &format!("base = \"a.toml\"\n{MINIMAL}"));
+        let err = TrainConfig::load(&a).unwrap_err().to_string();
+        assert!(
+            err.contains("cycle") && err.contains("a.toml") && err.contains("b.toml"),
+            "{err}"
+        );
+        let selfish = write(dir.path(), "self.toml", "base = \"self.toml\"\n");
+        let err = TrainConfig::load(&selfish).unwrap_err().to_string();
+        assert!(err.contains("cycle") && err.contains("self.toml"), "{err}");
+        let orphan = write(dir.path(), "orphan.toml", "base = \"gone.toml\"\n");
+        let err = TrainConfig::load(&orphan).unwrap_err().to_string();
+        assert!(err.contains("gone.toml"), "{err}");
+        let typo = write(
+            dir.path(),
+            "typo.toml",
+            &format!("base = \"b2.toml\"\n[training]\nn_epoch = 3\n"),
+        );
+        write(dir.path(), "b2.toml", MINIMAL);
+        let err = TrainConfig::load(&typo).unwrap_err().to_string();
+        assert!(err.contains("typo.toml") && err.contains("n_epoch"), "{err}");
+        let bad_base = write(dir.path(), "bad_base.toml", "base = 3\n");
+        let err = TrainConfig::load(&bad_base).unwrap_err().to_string();
+        assert!(err.contains("bad_base.toml") && err.contains("`base`"), "{err}");
     }
 
     #[test]

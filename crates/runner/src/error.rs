@@ -1,3 +1,5 @@
+//! The errors of the runner (`RunError`), each naming the file or run it concerns.
+
 use std::path::PathBuf;
 
 use thiserror::Error;

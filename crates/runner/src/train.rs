@@ -1,4 +1,4 @@
-//! The training loop of the reference (REFERENCE.md §2): epochs of `n_cycles` cycles; a
+//! The training loop of the reference (docs/ddpg-her.md): epochs of `n_cycles` cycles; a
 //! cycle collects `rollouts_per_env` episodes from each of `n_envs` environments, feeds the
 //! normaliser, runs `n_batches` updates and one target update; each epoch ends with
 //! `n_test_rollouts` deterministic test episodes, a log row, checkpoints and a plot.

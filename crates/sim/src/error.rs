@@ -1,3 +1,5 @@
+//! The errors of the simulator (`SimError`), naming the file and element at fault.
+
 use std::path::PathBuf;
 
 use thiserror::Error;

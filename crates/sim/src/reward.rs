@@ -1,9 +1,11 @@
+//! The batched goal-distance reward of the arm tasks (docs/fetch-tasks.md).
+
 use herd_core::{GoalReward, RewardKind};
 
 /// The goal reward of the arm tasks: goals are `points` 3-d positions (1 for Reach, Push, Slide
 /// and PickAndPlace, one per block for Stack), compared point by point.
 ///
-/// Sparse: `-1` unless every point is within `threshold` (`-(d > threshold)` of REFERENCE §1
+/// Sparse: `-1` unless every point is within `threshold` (`-(d > threshold)` of docs/fetch-tasks.md
 /// for one point), else `0`. Dense: `-sum_i d_i` (`-d` for one point). Success: every
 /// `d_i < threshold`.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -1,3 +1,5 @@
+//! The full state of an `ArmEnv`, restored bit for bit.
+
 use serde::{Deserialize, Serialize};
 
 use crate::env::TaskState;

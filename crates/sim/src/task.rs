@@ -1,3 +1,5 @@
+//! The arm tasks and their Fetch goal-sampling parameters (docs/fetch-tasks.md).
+
 use std::fmt;
 use std::str::FromStr;
 
@@ -53,7 +55,7 @@ impl Task {
         self != Task::Reach
     }
 
-    /// The goal-sampling parameters of REFERENCE §1 (Fetch) for this task.
+    /// The goal-sampling parameters of Fetch (docs/fetch-tasks.md) for this task.
     pub fn params(self) -> TaskParams {
         match self {
             Task::Reach => TaskParams {

@@ -1,3 +1,5 @@
+//! Several environments stepped in parallel on a rayon pool (feature `parallel`).
+
 use herd_core::{Env, EnvSpec, GoalObs, Step};
 use rayon::prelude::*;
 

@@ -1,3 +1,5 @@
+//! The hand-coded driver: Zuo et al.'s one-side, low-speed demonstrator (docs/zuo.md).
+
 use herd_core::{GoalObs, Policy};
 
 use super::env::{DrivingConfig, OBS_ANGLE, OBS_SPEED_X, OBS_TRACK_POS, SPEED_SCALE};

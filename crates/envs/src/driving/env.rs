@@ -1,3 +1,5 @@
+//! The driving-track environment: car, sensors, reward and episode end.
+
 use std::f64::consts::PI;
 
 use herd_core::{ActionSpace, Env, EnvSpec, GoalObs, Info, Step};

@@ -1,3 +1,5 @@
+//! The geometry of the rounded-rectangle track: centre line, width, projections.
+
 use std::f64::consts::{FRAC_PI_2, PI};
 
 /// A closed track shaped as a rounded rectangle, driven counter-clockwise.

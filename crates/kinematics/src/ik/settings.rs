@@ -1,3 +1,5 @@
+//! Settings of the IK solver: weights, tolerances, step time, limit margin.
+
 /// Options of the differential-IK QP. The defaults suit an arm of about 1 m reach driven at
 /// the task contract's 25 Hz control rate.
 #[derive(Debug, Clone, PartialEq)]

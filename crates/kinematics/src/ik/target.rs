@@ -1,3 +1,5 @@
+//! What the IK solver is asked for (`IkTarget`) and what it returns (`IkSolution`).
+
 /// What the tip should reach.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct IkTarget {
