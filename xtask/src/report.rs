@@ -11,10 +11,10 @@ pub struct PlotArgs {
     /// Groups: `runs/pick_place_demos runs/pick_place` or `demos=runs/a/s1,runs/a/s2`.
     #[arg(required = true)]
     groups: Vec<String>,
-    /// Column to plot [test_success].
+    /// Column to plot \[test_success\].
     #[arg(long, default_value = "test_success")]
     metric: String,
-    /// Column on the x axis [epoch].
+    /// Column on the x axis \[epoch\].
     #[arg(long, default_value = "epoch")]
     x: String,
     #[arg(long, default_value = "runs/overlay.png")]

@@ -16,7 +16,7 @@ pub struct TrainArgs {
     /// Seed (overrides `training.seed`).
     #[arg(long)]
     seed: Option<u64>,
-    /// Run directory [runs/<config>-s<seed>].
+    /// Run directory \[`runs/<config>-s<seed>`\].
     #[arg(long)]
     run_dir: Option<PathBuf>,
     /// Start from this checkpoint's weights, optimiser and normaliser.

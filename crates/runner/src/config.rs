@@ -32,7 +32,7 @@ pub struct TrainConfig {
 pub struct DemoSettings {
     /// Demo file: MCAP (`herd-record` format) or the reference's `.npz`.
     pub file: PathBuf,
-    /// Use the first `n_demos` episodes of the file [all].
+    /// Use the first `n_demos` episodes of the file \[all\].
     #[serde(default)]
     pub n_demos: Option<usize>,
     /// Demo rows in each batch, N_D [batch_size / 8, as Nair et al.'s 128 of 1024]; 0 keeps
@@ -43,7 +43,7 @@ pub struct DemoSettings {
     #[serde(default)]
     pub behaviour_cloning: Option<BcSettings>,
     /// Fraction of training episodes that start from a state of a demo with that demo's final
-    /// achieved goal as the goal [0]. Needs demo seeds (MCAP files from `gen-demos`).
+    /// achieved goal as the goal \[0\]. Needs demo seeds (MCAP files from `gen-demos`).
     #[serde(default)]
     pub reset_fraction: f32,
     /// Zuo et al.'s supervised margin loss on the critic; absent = none.
@@ -124,7 +124,7 @@ pub struct SupervisedCriticSettings {
     /// Weight λ [1.0].
     #[serde(default = "default_zuo_lambda")]
     pub lambda: f32,
-    /// Active during the first `xi_episodes` training episodes [500].
+    /// Active during the first `xi_episodes` training episodes \[500\].
     #[serde(default = "default_xi")]
     pub xi_episodes: u64,
 }
@@ -186,7 +186,7 @@ pub enum AlgoConfig {
         /// Target update factor [0.95 per cycle] (reference).
         #[serde(default = "default_polyak")]
         polyak: f32,
-        /// When the targets move [cycle] (reference); `update` for SB3-style soft updates.
+        /// When the targets move \[cycle\] (reference); `update` for SB3-style soft updates.
         #[serde(default)]
         target_update: TargetUpdate,
         /// Weight of `mean (π/max_u)²` in the actor loss [1.0] (reference).
@@ -204,7 +204,7 @@ pub enum AlgoConfig {
     },
     /// DQN for discrete actions.
     Dqn {
-        /// Hidden widths [256] (HER paper's bit-flipping network).
+        /// Hidden widths \[256\] (HER paper's bit-flipping network).
         #[serde(default = "default_dqn_hidden")]
         hidden: Vec<usize>,
         /// Adam learning rate [1e-3].
@@ -267,7 +267,7 @@ pub struct HerSettings {
     /// `future` (reference), `final`, `episode` or `none`.
     #[serde(default = "default_strategy")]
     pub strategy: Strategy,
-    /// Relabelled goals per real goal: relabel probability `1 − 1/(1 + k)` [4].
+    /// Relabelled goals per real goal: relabel probability `1 − 1/(1 + k)` \[4\].
     #[serde(default = "default_replay_k")]
     pub replay_k: f32,
     /// Relabel only episodes whose achieved goal moved more than this (m); the student report's option (docs/experiments.md).
@@ -318,7 +318,7 @@ pub struct Exploration {
     /// OU mean-reversion rate θ [0.15].
     #[serde(default = "default_ou_theta")]
     pub ou_theta: f32,
-    /// Uniform random actions for the first `warmup_steps` environment steps [0].
+    /// Uniform random actions for the first `warmup_steps` environment steps \[0\].
     #[serde(default)]
     pub warmup_steps: u64,
 }
@@ -358,37 +358,37 @@ pub enum NoiseKind {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Training {
-    /// Epochs [50].
+    /// Epochs \[50\].
     #[serde(default = "default_epochs")]
     pub n_epochs: usize,
-    /// Cycles per epoch [50].
+    /// Cycles per epoch \[50\].
     #[serde(default = "default_cycles")]
     pub n_cycles: usize,
-    /// Parallel environments; each cycle collects `rollouts_per_env` episodes from each [2].
+    /// Parallel environments; each cycle collects `rollouts_per_env` episodes from each \[2\].
     #[serde(default = "default_n_envs")]
     pub n_envs: usize,
-    /// Episodes per environment per cycle (reference `rollout_batch_size`) [1].
+    /// Episodes per environment per cycle (reference `rollout_batch_size`) \[1\].
     #[serde(default = "one")]
     pub rollouts_per_env: usize,
-    /// Gradient updates per cycle [40].
+    /// Gradient updates per cycle \[40\].
     #[serde(default = "default_batches")]
     pub n_batches: usize,
-    /// Rows per update [256].
+    /// Rows per update \[256\].
     #[serde(default = "default_batch_size")]
     pub batch_size: usize,
-    /// Replay capacity in transitions [1e6].
+    /// Replay capacity in transitions \[1e6\].
     #[serde(default = "default_buffer")]
     pub buffer_size: usize,
-    /// Deterministic test episodes per epoch [10].
+    /// Deterministic test episodes per epoch \[10\].
     #[serde(default = "default_test")]
     pub n_test_rollouts: usize,
-    /// Seed of everything [0]; `--seed` overrides it.
+    /// Seed of everything \[0\]; `--seed` overrides it.
     #[serde(default)]
     pub seed: u64,
-    /// Threads for the matrix products and the environment steps [1].
+    /// Threads for the matrix products and the environment steps \[1\].
     #[serde(default = "one")]
     pub threads: usize,
-    /// A checkpoint every `save_every` epochs besides `latest` and `best` [5] (reference).
+    /// A checkpoint every `save_every` epochs besides `latest` and `best` \[5\] (reference).
     #[serde(default = "default_save_every")]
     pub save_every: usize,
 }
@@ -785,7 +785,7 @@ mod tests {
         let typo = write(
             dir.path(),
             "typo.toml",
-            &format!("base = \"b2.toml\"\n[training]\nn_epoch = 3\n"),
+            "base = \"b2.toml\"\n[training]\nn_epoch = 3\n",
         );
         write(dir.path(), "b2.toml", MINIMAL);
         let err = TrainConfig::load(&typo).unwrap_err().to_string();

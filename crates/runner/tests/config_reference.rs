@@ -357,10 +357,10 @@ fn config_reference_is_current() {
     let path = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/config.md"));
     let generated = render();
     if std::env::var_os("HERD_BLESS").is_some() {
-        std::fs::write(&path, &generated).unwrap();
+        std::fs::write(path, &generated).unwrap();
         return;
     }
-    let current = std::fs::read_to_string(&path).unwrap_or_default();
+    let current = std::fs::read_to_string(path).unwrap_or_default();
     assert!(
         current == generated,
         "docs/config.md is out of date with the config structs; regenerate it with \
