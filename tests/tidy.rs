@@ -84,7 +84,11 @@ const RESTRICTED: [(&str, &[&str]); 9] = [
 
 /// Names of documents outside the repository that no file may cite (the checker builds the
 /// strings at run time, so that this file does not cite them either).
-const OUTSIDE_DOCUMENTS: [&[&str]; 3] = [&["REFERENCE", ".md"], &["STYLE", ".md"], &["shared/", "seeds"]];
+const OUTSIDE_DOCUMENTS: [&[&str]; 3] = [
+    &["REFERENCE", ".md"],
+    &["STYLE", ".md"],
+    &["shared/", "seeds"],
+];
 
 /// Directories the citation check does not read: build output, version control, and the
 /// downstream crate's own build output.
@@ -577,7 +581,11 @@ fn cited_markdown(text: &str) -> Vec<&str> {
     let mut found = Vec::new();
     for (end, _) in text.match_indices(".md") {
         let stop = end + 3;
-        if text[stop..].chars().next().is_some_and(|c| c.is_ascii_alphanumeric() || c == '_') {
+        if text[stop..]
+            .chars()
+            .next()
+            .is_some_and(|c| c.is_ascii_alphanumeric() || c == '_')
+        {
             continue; // `.mdx`, `.md_`: another extension
         }
         let start = text[..end]
@@ -679,7 +687,12 @@ fn every_cited_document_is_in_the_repository() {
     for file in files.iter().filter(|f| **f != this_file) {
         let text = read(&root, file);
         let dir = file.parent().unwrap_or(Path::new(""));
-        problems.extend(check_citations(&file.display().to_string(), dir, &text, &exists));
+        problems.extend(check_citations(
+            &file.display().to_string(),
+            dir,
+            &text,
+            &exists,
+        ));
     }
     assert_tidy("citations", problems);
 }
@@ -801,11 +814,18 @@ fn manifest(name: &str, deps: &[&str], dev_deps: &[&str]) -> Manifest {
 #[test]
 fn check_citations_catches_missing_and_outside_documents() {
     let exists = |p: &Path| {
-        [Path::new("docs/ddpg-her.md"), Path::new("crates/sim/robots/README.md")].contains(&p)
+        [
+            Path::new("docs/ddpg-her.md"),
+            Path::new("crates/sim/robots/README.md"),
+        ]
+        .contains(&p)
     };
     let dir = Path::new("crates/sim");
     let ok = "see docs/ddpg-her.md and robots/README.md, or https://example.org/notes.md";
-    assert_eq!(check_citations("a.rs", dir, ok, &exists), Vec::<String>::new());
+    assert_eq!(
+        check_citations("a.rs", dir, ok, &exists),
+        Vec::<String>::new()
+    );
     let missing = check_citations("a.rs", dir, "as docs/missing.md says", &exists);
     assert_eq!(missing.len(), 1, "{missing:?}");
     assert!(missing[0].contains("docs/missing.md"), "{missing:?}");
@@ -828,7 +848,10 @@ fn check_module_header_wants_a_doc_line_first() {
     let problems = check_module_header("m.rs", "use std::fs;\n//! too late\n");
     assert_eq!(problems.len(), 1);
     assert!(problems[0].contains("m.rs"), "{problems:?}");
-    assert_eq!(check_module_header("n.rs", "/// an item doc\nfn f() {}\n").len(), 1);
+    assert_eq!(
+        check_module_header("n.rs", "/// an item doc\nfn f() {}\n").len(),
+        1
+    );
 }
 
 #[test]

@@ -8,15 +8,25 @@
 /// bootstrapping). `is_demo` marks rows drawn from a demonstration buffer.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Batch {
+    /// Values per observation row.
     pub observation_dim: usize,
+    /// Values per goal row (0 for tasks without goals).
     pub goal_dim: usize,
+    /// Values per action row (1 for a discrete action).
     pub action_dim: usize,
+    /// `len() × observation_dim` observations.
     pub observations: Vec<f32>,
+    /// `len() × goal_dim` desired goals (relabelled ones included).
     pub desired_goals: Vec<f32>,
+    /// `len() × action_dim` actions.
     pub actions: Vec<f32>,
+    /// One reward per row.
     pub rewards: Vec<f32>,
+    /// `len() × observation_dim` observations after the step.
     pub next_observations: Vec<f32>,
+    /// Per row 1.0 when the step ended in a terminal state (no bootstrapping), else 0.0.
     pub terminated: Vec<f32>,
+    /// Per row: the row came from a demonstration.
     pub is_demo: Vec<bool>,
 }
 
@@ -47,6 +57,7 @@ impl Batch {
         self.rewards.len()
     }
 
+    /// Whether the batch has no row.
     pub fn is_empty(&self) -> bool {
         self.rewards.is_empty()
     }
@@ -67,15 +78,19 @@ impl Batch {
         self.is_demo.iter().filter(|d| **d).count()
     }
 
+    /// Observation of row `i`.
     pub fn observation(&self, i: usize) -> &[f32] {
         &self.observations[i * self.observation_dim..(i + 1) * self.observation_dim]
     }
+    /// Next observation of row `i`.
     pub fn next_observation(&self, i: usize) -> &[f32] {
         &self.next_observations[i * self.observation_dim..(i + 1) * self.observation_dim]
     }
+    /// Desired goal of row `i`.
     pub fn desired_goal(&self, i: usize) -> &[f32] {
         &self.desired_goals[i * self.goal_dim..(i + 1) * self.goal_dim]
     }
+    /// Action of row `i`.
     pub fn action(&self, i: usize) -> &[f32] {
         &self.actions[i * self.action_dim..(i + 1) * self.action_dim]
     }

@@ -6,9 +6,17 @@ use crate::{GoalObs, Step};
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ActionSpace {
     /// `dim` real actions, each in `[-max_u, max_u]`.
-    Continuous { dim: usize, max_u: f32 },
+    Continuous {
+        /// Number of action values.
+        dim: usize,
+        /// Largest magnitude of each value.
+        max_u: f32,
+    },
     /// One of `n` discrete actions; the action slice has length 1 and holds the index as `f32`.
-    Discrete { n: usize },
+    Discrete {
+        /// Number of actions.
+        n: usize,
+    },
 }
 
 impl ActionSpace {
@@ -36,9 +44,11 @@ pub enum RewardKind {
 pub struct EnvSpec {
     /// Short snake_case name, e.g. `pendulum`, `bit_flip`, `pick_place`.
     pub name: String,
+    /// Length of the observation vector.
     pub observation_dim: usize,
     /// Length of `achieved_goal` and `desired_goal`; 0 for tasks without goals.
     pub goal_dim: usize,
+    /// The actions the environment takes.
     pub action: ActionSpace,
     /// Steps after which the episode is `truncated`.
     pub max_episode_steps: usize,
@@ -66,6 +76,7 @@ pub trait GoalReward: Send + Sync {
 /// An environment. Episodes start with [`Env::reset`] and end when a step is `terminated` or
 /// `truncated`.
 pub trait Env: Send {
+    /// Dimensions, action space and episode limit.
     fn spec(&self) -> &EnvSpec;
     /// Starts a new episode; `Some(seed)` reseeds the environment's generator first.
     fn reset(&mut self, seed: Option<u64>) -> GoalObs;

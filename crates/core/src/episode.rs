@@ -10,13 +10,21 @@ use crate::{CoreError, EnvSpec, GoalObs, Step};
 /// and `is_success` hold `T` rows. All matrices are row-major and flat.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Episode {
+    /// Values per observation.
     pub observation_dim: usize,
+    /// Values per goal (0 for tasks without goals).
     pub goal_dim: usize,
+    /// Values per action (1 for a discrete action).
     pub action_dim: usize,
+    /// `(T + 1) × observation_dim` observations, the first before any step.
     pub observations: Vec<f32>,
+    /// `(T + 1) × goal_dim` achieved goals.
     pub achieved_goals: Vec<f32>,
+    /// `T × goal_dim` desired goals, the one each action was taken for.
     pub desired_goals: Vec<f32>,
+    /// `T × action_dim` actions.
     pub actions: Vec<f32>,
+    /// `T` rewards.
     pub rewards: Vec<f32>,
     /// Per step: the step ended in a terminal state.
     pub terminated: Vec<bool>,
@@ -79,19 +87,24 @@ impl Episode {
         self.rewards.len()
     }
 
+    /// Whether no step was taken.
     pub fn is_empty(&self) -> bool {
         self.rewards.is_empty()
     }
 
+    /// Observation `t` (0 ..= T).
     pub fn observation(&self, t: usize) -> &[f32] {
         &self.observations[t * self.observation_dim..(t + 1) * self.observation_dim]
     }
+    /// Achieved goal `t` (0 ..= T).
     pub fn achieved_goal(&self, t: usize) -> &[f32] {
         &self.achieved_goals[t * self.goal_dim..(t + 1) * self.goal_dim]
     }
+    /// Desired goal of step `t` (0 .. T).
     pub fn desired_goal(&self, t: usize) -> &[f32] {
         &self.desired_goals[t * self.goal_dim..(t + 1) * self.goal_dim]
     }
+    /// Action of step `t` (0 .. T).
     pub fn action(&self, t: usize) -> &[f32] {
         &self.actions[t * self.action_dim..(t + 1) * self.action_dim]
     }

@@ -8,8 +8,11 @@ pub enum CoreError {
     /// A vector had the wrong length.
     #[error("{what}: expected length {expected}, found {found}")]
     Length {
+        /// What has the wrong length.
         what: &'static str,
+        /// The length its dimensions demand.
         expected: usize,
+        /// The length it has.
         found: usize,
     },
     /// An episode was closed or used before it held any step.
@@ -17,7 +20,12 @@ pub enum CoreError {
     EmptyEpisode,
     /// A value that must be finite was not (NaN or infinite).
     #[error("{what} is not finite at index {index}")]
-    NotFinite { what: &'static str, index: usize },
+    NotFinite {
+        /// The array holding the value.
+        what: &'static str,
+        /// Its index in the array.
+        index: usize,
+    },
 }
 
 pub(crate) fn check_len(

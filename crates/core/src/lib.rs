@@ -75,6 +75,8 @@
 //! # Ok::<(), herd_core::CoreError>(())
 //! ```
 
+#![warn(missing_docs)]
+
 // The README's examples are doctests too.
 #[cfg(doctest)]
 #[doc = include_str!("../README.md")]

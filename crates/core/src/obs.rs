@@ -37,12 +37,15 @@ pub struct Info {
 /// The result of one environment step.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Step {
+    /// The observation after the step.
     pub obs: GoalObs,
+    /// The reward of the step.
     pub reward: f32,
     /// The episode reached a terminal state of the task (no bootstrapping past it).
     pub terminated: bool,
     /// The episode was cut by the time limit or by the simulator (bootstrapping continues).
     pub truncated: bool,
+    /// Success and diagnostics.
     pub info: Info,
 }
 

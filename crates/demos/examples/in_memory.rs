@@ -7,13 +7,21 @@ use herd_sim::{ArmEnvConfig, Task};
 
 fn main() -> Result<(), herd_demos::DemoError> {
     let mut args = std::env::args().skip(1);
-    let n: usize = args.next().map_or(20, |s| s.parse().expect("episodes per task"));
+    let n: usize = args
+        .next()
+        .map_or(20, |s| s.parse().expect("episodes per task"));
     let threads: usize = args.next().map_or(2, |s| s.parse().expect("threads"));
     let options = DemoOptions {
         record_scene: false,
         ..DemoOptions::default()
     };
-    for task in [Task::Reach, Task::Push, Task::Slide, Task::PickPlace, Task::Stack] {
+    for task in [
+        Task::Reach,
+        Task::Push,
+        Task::Slide,
+        Task::PickPlace,
+        Task::Stack,
+    ] {
         let config = ArmEnvConfig::for_task(task);
         let demos = generate(&config, n, 0, &options, threads, None)?;
         let steps: usize = demos.episodes.iter().map(|e| e.len()).sum();
@@ -23,7 +31,11 @@ fn main() -> Result<(), herd_demos::DemoError> {
             demos.episodes.len(),
             demos.report.success_rate,
             steps / demos.episodes.len().max(1),
-            demos.episodes.iter().map(|e| e.episode_return()).sum::<f32>()
+            demos
+                .episodes
+                .iter()
+                .map(|e| e.episode_return())
+                .sum::<f32>()
                 / demos.episodes.len().max(1) as f32
         );
     }

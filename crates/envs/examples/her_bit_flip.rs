@@ -34,7 +34,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         buffer.store_episode(episode)?;
     }
     println!("{n} bits: {solved} of 200 random episodes reached their goal");
-    for strategy in [GoalStrategy::None, GoalStrategy::Final, GoalStrategy::Future] {
+    for strategy in [
+        GoalStrategy::None,
+        GoalStrategy::Final,
+        GoalStrategy::Future,
+    ] {
         let her = HerConfig {
             strategy,
             ..HerConfig::default()

@@ -17,7 +17,11 @@ const URDF: &str = r#"<robot name="three_link">
 
 fn main() -> Result<(), herd_kinematics::KinematicsError> {
     let chain = Chain::from_urdf_str(URDF, "three_link.urdf", "base", "tip")?;
-    println!("joints {:?}, limits {:?}", chain.joint_names(), chain.limits());
+    println!(
+        "joints {:?}, limits {:?}",
+        chain.joint_names(),
+        chain.limits()
+    );
     let mut solver = IkSolver::new(chain, IkSettings::default());
     let start = [0.0, -0.3, 0.8];
     for x in [0.2, 0.35, 0.5] {

@@ -17,7 +17,10 @@ fn episode(k: usize, len: usize) -> Episode {
         achieved_goals: states.clone(),
         desired_goals: vec![1.0; len],
         actions: vec![1.0 / len as f32 + k as f32 * 1e-3; len],
-        rewards: states[1..].iter().map(|&s| if s >= 1.0 { 0.0 } else { -1.0 }).collect(),
+        rewards: states[1..]
+            .iter()
+            .map(|&s| if s >= 1.0 { 0.0 } else { -1.0 })
+            .collect(),
         terminated: vec![false; len],
         is_success: states[1..].iter().map(|&s| s >= 1.0).collect(),
         truncated: true,
@@ -41,7 +44,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         writer.write_episode(&episode(k, 50), Some(k as u64), None)?;
     }
     let report = writer.finish()?;
-    println!("wrote {} episodes, {} steps, {} bytes to {}", report.episodes, report.steps, report.bytes, out.display());
+    println!(
+        "wrote {} episodes, {} steps, {} bytes to {}",
+        report.episodes,
+        report.steps,
+        report.bytes,
+        out.display()
+    );
 
     let expect = Expect {
         task: Some("walk".into()),
@@ -50,7 +59,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let file = read_demo_file(&out, &expect, ReadMode::Strict)?;
     assert!((0..20).all(|k| file.episodes[k] == episode(k, 50)));
-    println!("strict read: {} episodes, identical to those written", file.episodes.len());
+    println!(
+        "strict read: {} episodes, identical to those written",
+        file.episodes.len()
+    );
 
     let bytes = std::fs::read(&out)?;
     let cut = out.with_extension("cut.mcap");

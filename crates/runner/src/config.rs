@@ -770,7 +770,11 @@ mod tests {
     fn base_cycles_and_missing_bases_are_refused_naming_the_files() {
         let dir = tempfile::tempdir().unwrap();
         let a = write(dir.path(), "a.toml", "base = \"b.toml\"\n");
-        write(dir.path(), "b.toml", &format!("base = \"a.toml\"\n{MINIMAL}"));
+        write(
+            dir.path(),
+            "b.toml",
+            &format!("base = \"a.toml\"\n{MINIMAL}"),
+        );
         let err = TrainConfig::load(&a).unwrap_err().to_string();
         assert!(
             err.contains("cycle") && err.contains("a.toml") && err.contains("b.toml"),
@@ -789,10 +793,16 @@ mod tests {
         );
         write(dir.path(), "b2.toml", MINIMAL);
         let err = TrainConfig::load(&typo).unwrap_err().to_string();
-        assert!(err.contains("typo.toml") && err.contains("n_epoch"), "{err}");
+        assert!(
+            err.contains("typo.toml") && err.contains("n_epoch"),
+            "{err}"
+        );
         let bad_base = write(dir.path(), "bad_base.toml", "base = 3\n");
         let err = TrainConfig::load(&bad_base).unwrap_err().to_string();
-        assert!(err.contains("bad_base.toml") && err.contains("`base`"), "{err}");
+        assert!(
+            err.contains("bad_base.toml") && err.contains("`base`"),
+            "{err}"
+        );
     }
 
     #[test]

@@ -40,7 +40,13 @@ fn body<'a>(source: &'a str, header: &str) -> Vec<&'a str> {
             .unwrap_or(at);
         let mut out: Vec<&str> = lines[first_doc..at].to_vec();
         let inner = &lines[at][header.len()..];
-        out.extend(inner.trim_end().trim_end_matches("},").split(", ").map(str::trim));
+        out.extend(
+            inner
+                .trim_end()
+                .trim_end_matches("},")
+                .split(", ")
+                .map(str::trim),
+        );
         return out;
     }
     let start = lines
@@ -174,8 +180,12 @@ fn render() -> String {
     let dqn = "[env]\nkind = \"bit_flip\"\nn = 8\n[algo]\nkind = \"dqn\"\n";
     let driving = "[env]\nkind = \"driving\"\n[algo]\nkind = \"ddpg\"\n";
     let sim = |name: &str| fields(&body(SIM_SOURCE, &format!("pub struct {name} {{")), true);
-    let runner =
-        |name: &str| fields(&body(RUNNER_SOURCE, &format!("pub struct {name} {{")), false);
+    let runner = |name: &str| {
+        fields(
+            &body(RUNNER_SOURCE, &format!("pub struct {name} {{")),
+            false,
+        )
+    };
     let variant = |name: &str| fields(&body(RUNNER_SOURCE, &format!("    {name} {{")), false);
     let sections = vec![
         Section {
@@ -324,10 +334,7 @@ fn render() -> String {
         }
         out.push_str("\n| key | type | default | meaning |\n|---|---|---|---|\n");
         for field in &section.fields {
-            let inner = field
-                .ty
-                .trim_start_matches("Option<")
-                .trim_end_matches('>');
+            let inner = field.ty.trim_start_matches("Option<").trim_end_matches('>');
             let (ty, default) = if let Some(table) = tables.get(inner) {
                 (format!("table, see {table}"), "–".to_string())
             } else if field.required {
@@ -386,6 +393,9 @@ fn every_key_of_a_resolved_config_is_documented() {
     keys(&defaults_of(arm, &[]), &mut all);
     assert!(all.len() > 60, "{all:?}");
     for key in all.iter().filter(|k| *k != "kind") {
-        assert!(text.contains(&format!("| `{key}` |")), "key `{key}` has no row");
+        assert!(
+            text.contains(&format!("| `{key}` |")),
+            "key `{key}` has no row"
+        );
     }
 }

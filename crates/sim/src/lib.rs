@@ -138,8 +138,8 @@ mod vec_env;
 mod world;
 
 pub use config::{
-    ActionMode, ArmEnvConfig, ControlConfig, GainsConfig, ObjectsConfig, PhysicsConfig,
-    PANDA_URDF, PANDA_URDF_LABEL, RewardConfig, RobotConfig, UrdfSource,
+    ActionMode, ArmEnvConfig, ControlConfig, GainsConfig, ObjectsConfig, PANDA_URDF,
+    PANDA_URDF_LABEL, PhysicsConfig, RewardConfig, RobotConfig, UrdfSource,
 };
 pub use env::ArmEnv;
 pub use error::SimError;
