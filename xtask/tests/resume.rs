@@ -190,7 +190,6 @@ save_every = 2
 #[test]
 fn ddpg_her_arm_with_demos_and_resets_resumes_bit_exactly_after_kills() {
     let tmp = tempfile::tempdir().unwrap();
-    let urdf = workspace().join("configs/robots/panda.urdf");
     let demos = tmp.path().join("reach_demos.mcap");
     let config = tmp.path().join("reach.toml");
     std::fs::write(
@@ -201,8 +200,6 @@ fn ddpg_her_arm_with_demos_and_resets_resumes_bit_exactly_after_kills() {
 kind = "arm"
 task = "reach"
 max_episode_steps = 8
-[env.robot]
-urdf = {urdf:?}
 [algo]
 kind = "ddpg"
 hidden = [16, 16]

@@ -1,4 +1,4 @@
-//! DDPG as the HER reference implements it (REFERENCE.md §2), with the options of the papers
+//! DDPG as the HER reference implements it (docs/ddpg-her.md), with the options of the papers
 //! herd reproduces: TD3 (twin critics, target smoothing, delayed actor), Nair et al.'s
 //! behaviour-cloning loss and Q-filter, and Zuo et al.'s supervised margin loss on the critic.
 //!
@@ -29,9 +29,9 @@ use crate::{Adam, LearnerError, Mlp, MlpCache, Normalizer, OutputActivation};
 pub struct NormSettings {
     /// Std floor [0.01].
     pub norm_eps: f32,
-    /// Clip after normalising [5].
+    /// Clip after normalising \[5\].
     pub norm_clip: f32,
-    /// Clip of raw inputs [200].
+    /// Clip of raw inputs \[200\].
     pub clip_raw: f32,
     /// Normalise at all [true]; false only clips raw inputs.
     pub enabled: bool,
@@ -55,7 +55,7 @@ pub struct Td3Options {
     pub policy_noise: f32,
     /// Clip of the smoothing noise, as a fraction of `max_u` [0.5].
     pub noise_clip: f32,
-    /// The actor is updated every `policy_delay` critic updates [2].
+    /// The actor is updated every `policy_delay` critic updates \[2\].
     pub policy_delay: u32,
 }
 

@@ -274,9 +274,9 @@ pub fn load(path: &Path) -> Result<Checkpoint, RunError> {
 
     let config = TrainConfig::from_toml(&meta.config, &path.join("<metadata config>"))?;
     if let crate::config::EnvConfig::Arm(arm) = &config.env
-        && !arm.robot.urdf.exists()
+        && let Some(urdf) = &arm.robot.urdf
+        && !urdf.exists()
     {
-        let urdf = &arm.robot.urdf;
         let hint = if urdf.is_relative() {
             format!(
                 " (a relative path, resolved against the current directory {}; run from the directory the run was trained in, usually the repository root)",
