@@ -133,6 +133,10 @@ pub enum SkipReason {
     Unreadable { detail: String },
     /// An episode was dropped because parts of it are missing or do not decode.
     Episode { episode: u64, detail: String },
+    /// `count` consecutive episodes from index `first` left no message at all (lost with a
+    /// damaged chunk or a truncated tail), though the end record or a later episode shows
+    /// they were written.
+    MissingEpisodes { first: u64, count: u64 },
 }
 
 impl fmt::Display for SkipReason {
@@ -152,6 +156,17 @@ impl fmt::Display for SkipReason {
             SkipReason::Episode { episode, detail } => {
                 write!(f, "episode {episode} dropped: {detail}")
             }
+            SkipReason::MissingEpisodes { first, count: 1 } => {
+                write!(
+                    f,
+                    "episode {first} dropped: no message of it is in the file"
+                )
+            }
+            SkipReason::MissingEpisodes { first, count } => write!(
+                f,
+                "episodes {first}..={} dropped: no message of them is in the file",
+                first + (count - 1)
+            ),
         }
     }
 }

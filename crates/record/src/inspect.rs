@@ -16,7 +16,8 @@ pub struct Summary {
     pub episodes: usize,
     /// Total number of steps (actions) over all episodes.
     pub steps: usize,
-    /// Fraction of episodes whose last step `is_success`.
+    /// Fraction of episodes whose last step `is_success`; 0 (and shown as no data) when the
+    /// file holds no episode, as `mean_return` and `mean_length`.
     pub success_rate: f64,
     pub mean_return: f64,
     pub mean_length: f64,
@@ -106,13 +107,20 @@ impl fmt::Display for Summary {
             self.observation_dim, self.goal_dim, self.action_dim
         )?;
         writeln!(f, "episodes      {}", self.episodes)?;
-        writeln!(
-            f,
-            "steps         {} (mean length {:.1})",
-            self.steps, self.mean_length
-        )?;
-        writeln!(f, "success rate  {:.3}", self.success_rate)?;
-        writeln!(f, "mean return   {:.3}", self.mean_return)?;
+        if self.episodes == 0 {
+            // Rates and means over no episode are no data, not 0.
+            writeln!(f, "steps         0")?;
+            writeln!(f, "success rate  - (no data: no episode)")?;
+            writeln!(f, "mean return   - (no data: no episode)")?;
+        } else {
+            writeln!(
+                f,
+                "steps         {} (mean length {:.1})",
+                self.steps, self.mean_length
+            )?;
+            writeln!(f, "success rate  {:.3}", self.success_rate)?;
+            writeln!(f, "mean return   {:.3}", self.mean_return)?;
+        }
         writeln!(
             f,
             "scene         {}",

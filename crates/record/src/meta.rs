@@ -144,7 +144,7 @@ impl DemoMeta {
             value.parse::<T>().map_err(|e| RecordError::BadMetadata {
                 path: path.to_path_buf(),
                 key: key.to_string(),
-                detail: format!("`{value}`: {e}"),
+                detail: format!("`{}`: {e}", shorten(value)),
             })
         }
         let version: u32 = parse(path, "format_version", get("format_version")?)?;
@@ -161,6 +161,22 @@ impl DemoMeta {
         } else {
             Some(parse(path, "seed", seed_text)?)
         };
+        let robot_sha256 = get("robot_sha256")?;
+        if !(robot_sha256.is_empty()
+            || (robot_sha256.len() == 64
+                && robot_sha256
+                    .bytes()
+                    .all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b))))
+        {
+            return Err(RecordError::BadMetadata {
+                path: path.to_path_buf(),
+                key: "robot_sha256".into(),
+                detail: format!(
+                    "`{}`: expected 64 lowercase hex digits or nothing",
+                    shorten(robot_sha256)
+                ),
+            });
+        }
         let generator = map
             .iter()
             .filter_map(|(k, v)| {
@@ -172,7 +188,7 @@ impl DemoMeta {
             kind: parse(path, "kind", get("kind")?)?,
             task: get("task")?.clone(),
             robot: get("robot")?.clone(),
-            robot_sha256: get("robot_sha256")?.clone(),
+            robot_sha256: robot_sha256.clone(),
             action_mode: get("action_mode")?.clone(),
             seed,
             observation_dim: parse(path, "observation_dim", get("observation_dim")?)?,
@@ -181,6 +197,14 @@ impl DemoMeta {
             step_duration_ns: parse(path, "step_duration_ns", get("step_duration_ns")?)?,
             generator,
         })
+    }
+}
+
+/// A value quoted in an error message: at most 80 characters of it.
+fn shorten(value: &str) -> String {
+    match value.char_indices().nth(80) {
+        None => value.to_string(),
+        Some((end, _)) => format!("{}...", &value[..end]),
     }
 }
 

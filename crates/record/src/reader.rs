@@ -131,6 +131,25 @@ fn ns_to_s(ns: u64) -> f64 {
     ns as f64 * 1e-9
 }
 
+/// How many bytes of records a file may hold per byte of its size, counting the uncompressed
+/// content of its chunks: a chunk whose header claims more than what is left of this budget
+/// is refused before anything is decompressed. herd's own files inflate about 5× (JSON numbers
+/// in zstd, measured on arm demo files with scenes); the margin admits far more repetitive
+/// recordings while a compression bomb stays a clear error, so a reader never holds more than
+/// a fixed multiple of the file's size.
+pub const MAX_INFLATION: usize = 64;
+
+/// A lower bound on the bytes one episode takes in the uncompressed records: three messages
+/// (at least one step, the final state, the summary), each with a 31-byte MCAP message record
+/// header (opcode, length, channel, sequence, two times) and a JSON body of at least `{}`.
+const MIN_EPISODE_BYTES: u64 = 3 * (31 + 2);
+
+/// The most episodes a file of `len` bytes can hold within [`MAX_INFLATION`]; any larger
+/// count or index found in it is a corrupt claim, refused before anything is sized by it.
+fn max_episodes(len: usize) -> u64 {
+    (len as u64).saturating_mul(MAX_INFLATION as u64 + 1) / MIN_EPISODE_BYTES
+}
+
 /// Walks every record of the file; chunks are decompressed one by one so a damaged chunk
 /// loses only its own messages in salvage mode.
 fn scan(path: &Path, bytes: &[u8], mode: ReadMode) -> Result<Scan, RecordError> {
@@ -165,8 +184,9 @@ fn scan(path: &Path, bytes: &[u8], mode: ReadMode) -> Result<Scan, RecordError> 
     );
     let mut remaining = bytes;
     let mut chunk_ordinal = 0usize;
-    // Bound on a chunk's declared sizes: a corrupt header must not make us allocate wildly.
-    let chunk_limit = (bytes.len().saturating_mul(100)).clamp(64 << 20, 1 << 30);
+    // What the chunks may still inflate to: a corrupt or hostile header must not make us
+    // allocate by its claim.
+    let mut budget = bytes.len().saturating_mul(MAX_INFLATION);
     while let Some(event) = reader.next_event() {
         let event = match event {
             Ok(event) => event,
@@ -202,8 +222,15 @@ fn scan(path: &Path, bytes: &[u8], mode: ReadMode) -> Result<Scan, RecordError> 
             }
             LinearReadEvent::Record { opcode, data } => (opcode, data),
         };
+        if !USED_OPCODES.contains(&opcode) {
+            // Summary, index, schema and other records: herd reads nothing from them (the
+            // linear reader has checked the section CRCs), so they are not decoded.
+            continue;
+        }
         let body = data.to_vec();
-        let record = match parse_record(opcode, &body) {
+        let record = match check_lengths(opcode, &body)
+            .and_then(|()| parse_record(opcode, &body).map_err(|e| e.to_string()))
+        {
             Ok(record) => record,
             Err(e) => {
                 if strict {
@@ -226,13 +253,24 @@ fn scan(path: &Path, bytes: &[u8], mode: ReadMode) -> Result<Scan, RecordError> 
                     ns_to_s(header.message_start_time),
                     ns_to_s(header.message_end_time),
                 );
-                match read_chunk(&body, chunk_limit) {
+                let claimed = usize::try_from(header.uncompressed_size).unwrap_or(usize::MAX);
+                let result = if claimed > budget {
+                    Err(format!(
+                        "the chunk claims {} bytes uncompressed, more than the {budget} bytes left \
+                         of the reader's limit ({MAX_INFLATION} x the file's {} bytes)",
+                        header.uncompressed_size,
+                        bytes.len()
+                    ))
+                } else {
+                    budget -= claimed;
+                    read_chunk(&body, claimed.max(body.len()))
+                };
+                match result {
                     Ok((channels, messages)) => {
                         out.channels.extend(channels);
                         out.messages.extend(messages);
                     }
-                    Err(e) => {
-                        let detail = e.to_string();
+                    Err(detail) => {
                         if strict {
                             return Err(RecordError::CorruptChunk {
                                 path: path.to_path_buf(),
@@ -270,13 +308,94 @@ fn scan(path: &Path, bytes: &[u8], mode: ReadMode) -> Result<Scan, RecordError> 
     Ok(out)
 }
 
+/// The MCAP records herd decodes; every other record is skipped unread.
+const USED_OPCODES: [u8; 4] = [
+    mcap::records::op::CHUNK,
+    mcap::records::op::CHANNEL,
+    mcap::records::op::MESSAGE,
+    mcap::records::op::METADATA,
+];
+
+/// Walks the length-prefixed fields of a record body.
+struct Fields<'a> {
+    rest: &'a [u8],
+}
+
+impl<'a> Fields<'a> {
+    fn take(&mut self, n: u64, what: &str) -> Result<&'a [u8], String> {
+        match usize::try_from(n) {
+            Ok(n) if n <= self.rest.len() => {
+                let (head, tail) = self.rest.split_at(n);
+                self.rest = tail;
+                Ok(head)
+            }
+            _ => Err(format!(
+                "{what} claims {n} bytes, {} are left in the record",
+                self.rest.len()
+            )),
+        }
+    }
+    fn u32(&mut self, what: &str) -> Result<u64, String> {
+        let bytes = self.take(4, what)?;
+        Ok(u32::from_le_bytes(bytes.try_into().expect("4 bytes")) as u64)
+    }
+    fn u64(&mut self, what: &str) -> Result<u64, String> {
+        let bytes = self.take(8, what)?;
+        Ok(u64::from_le_bytes(bytes.try_into().expect("8 bytes")))
+    }
+    fn string(&mut self, what: &str) -> Result<(), String> {
+        let n = self.u32(what)?;
+        self.take(n, what).map(|_| ())
+    }
+    fn string_map(&mut self, what: &str) -> Result<(), String> {
+        let n = self.u32(what)?;
+        let mut entries = Fields {
+            rest: self.take(n, what)?,
+        };
+        while !entries.rest.is_empty() {
+            entries.string(what)?;
+            entries.string(what)?;
+        }
+        Ok(())
+    }
+}
+
+/// Checks every length prefix of a record herd decodes against the bytes the record really
+/// has, before the mcap parser sizes anything by them: its string and map decoding reserves
+/// the claimed length first, so a corrupt prefix in a record of a hundred bytes could make it
+/// allocate gigabytes. Field layouts from the MCAP specification (<https://mcap.dev/spec>,
+/// records Channel, Message, Chunk and Metadata).
+fn check_lengths(opcode: u8, body: &[u8]) -> Result<(), String> {
+    let mut fields = Fields { rest: body };
+    match opcode {
+        mcap::records::op::CHANNEL => {
+            fields.take(4, "channel id and schema id")?;
+            fields.string("channel topic")?;
+            fields.string("channel message encoding")?;
+            fields.string_map("channel metadata")?;
+        }
+        mcap::records::op::MESSAGE => {
+            fields.take(22, "message header")?;
+        }
+        mcap::records::op::CHUNK => {
+            fields.take(28, "chunk header")?;
+            fields.string("chunk compression")?;
+            let n = fields.u64("chunk records")?;
+            fields.take(n, "chunk records")?;
+        }
+        mcap::records::op::METADATA => {
+            fields.string("metadata name")?;
+            fields.string_map("metadata map")?;
+        }
+        _ => {}
+    }
+    Ok(())
+}
+
 /// Decompresses one chunk (the body of a chunk record) with its CRC checked before any record
 /// inside is parsed, and returns its channel records and messages.
 #[allow(clippy::type_complexity)]
-fn read_chunk(
-    body: &[u8],
-    limit: usize,
-) -> Result<(Vec<(u16, String)>, Vec<RawMessage>), mcap::McapError> {
+fn read_chunk(body: &[u8], limit: usize) -> Result<(Vec<(u16, String)>, Vec<RawMessage>), String> {
     let mut record = Vec::with_capacity(9 + body.len());
     record.push(mcap::records::op::CHUNK);
     record.extend_from_slice(&(body.len() as u64).to_le_bytes());
@@ -292,14 +411,19 @@ fn read_chunk(
     let mut channels = Vec::new();
     let mut messages = Vec::new();
     while let Some(event) = reader.next_event() {
-        match event? {
+        match event.map_err(|e| e.to_string())? {
             LinearReadEvent::ReadRequest(need) => {
                 let n = need.min(remaining.len());
                 reader.insert(n).copy_from_slice(&remaining[..n]);
                 reader.notify_read(n);
                 remaining = &remaining[n..];
             }
-            LinearReadEvent::Record { opcode, data } => match parse_record(opcode, data)? {
+            LinearReadEvent::Record { opcode, data } if !USED_OPCODES.contains(&opcode) => {
+                let _ = data;
+            }
+            LinearReadEvent::Record { opcode, data } => match check_lengths(opcode, data)
+                .and_then(|()| parse_record(opcode, data).map_err(|e| e.to_string()))?
+            {
                 Record::Channel(channel) => channels.push((channel.id, channel.topic)),
                 Record::Message { header, data } => messages.push(RawMessage {
                     channel_id: header.channel_id,
@@ -365,6 +489,7 @@ pub fn read_demo_bytes(
         channels.entry(id).or_insert_with(|| topic.to_string());
     }
 
+    let max_episodes = max_episodes(bytes.len());
     let mut parts: BTreeMap<u64, Parts> = BTreeMap::new();
     let mut scene_messages: Vec<(u64, Vec<u8>)> = Vec::new();
     let bad_message =
@@ -406,6 +531,23 @@ pub fn read_demo_bytes(
                         continue;
                     }
                 };
+                if let Err(detail) = plausible(step.episode, Some(step.step), max_episodes) {
+                    if strict {
+                        return Err(bad_message(
+                            STEP_TOPIC,
+                            Some(step.episode),
+                            Some(step.step),
+                            detail,
+                        ));
+                    }
+                    skipped.push(SkipReason::Unreadable {
+                        detail: format!(
+                            "{STEP_TOPIC} message at {:.3} s: {detail}",
+                            ns_to_s(message.log_time)
+                        ),
+                    });
+                    continue;
+                }
                 let entry = parts.entry(step.episode).or_default();
                 if step.step == 0 && !step.final_state {
                     entry.start_ns = Some(message.log_time);
@@ -435,6 +577,24 @@ pub fn read_demo_bytes(
                         continue;
                     }
                 };
+                if let Err(detail) = plausible(summary.episode, Some(summary.length), max_episodes)
+                {
+                    if strict {
+                        return Err(bad_message(
+                            EPISODE_TOPIC,
+                            Some(summary.episode),
+                            None,
+                            detail,
+                        ));
+                    }
+                    skipped.push(SkipReason::Unreadable {
+                        detail: format!(
+                            "{EPISODE_TOPIC} message at {:.3} s: {detail}",
+                            ns_to_s(message.log_time)
+                        ),
+                    });
+                    continue;
+                }
                 let entry = parts.entry(summary.episode).or_default();
                 if entry.summary.is_some() {
                     entry.problem = Some("episode summary written twice".into());
@@ -448,18 +608,35 @@ pub fn read_demo_bytes(
 
     // Every index below the recorded total must be present.
     let total = match scan.end.as_ref().and_then(|end| end.get("episodes")) {
-        Some(text) => Some(text.parse::<u64>().map_err(|e| RecordError::BadMetadata {
-            path: path_buf.clone(),
-            key: format!("{END_RECORD}.episodes"),
-            detail: format!("`{text}`: {e}"),
-        })?),
+        Some(text) => {
+            let bad_total = |detail: String| RecordError::BadMetadata {
+                path: path_buf.clone(),
+                key: format!("{END_RECORD}.episodes"),
+                detail,
+            };
+            let total = text
+                .parse::<u64>()
+                .map_err(|e| bad_total(format!("`{text}`: {e}")))?;
+            if total > max_episodes {
+                let detail = format!(
+                    "{total} episodes claimed, more than a file of {} bytes can hold (at most {max_episodes})",
+                    bytes.len()
+                );
+                if strict {
+                    return Err(bad_total(detail));
+                }
+                skipped.push(SkipReason::Unreadable {
+                    detail: format!("{END_RECORD}.episodes: {detail}; ignored"),
+                });
+                None
+            } else {
+                Some(total)
+            }
+        }
         None => None,
     };
     let expected_count =
         total.unwrap_or_else(|| parts.keys().next_back().map_or(0, |last| last + 1));
-    for index in 0..expected_count {
-        parts.entry(index).or_default();
-    }
     if let Some(total) = total
         && let Some((&index, _)) = parts.range(total..).next()
     {
@@ -483,7 +660,29 @@ pub fn read_demo_bytes(
         skipped: Vec::new(),
     };
     let mut windows = Vec::new(); // (start, length, position in file.episodes)
+    // Indices below the expected count of which no message is left are listed as runs, so
+    // nothing here is sized by a claimed count.
+    let mut next = 0u64;
+    let missing = |from: u64, to: u64, skipped: &mut Vec<SkipReason>| {
+        if from >= to {
+            return Ok(());
+        }
+        if strict {
+            return Err(RecordError::IncompleteEpisode {
+                path: path_buf.clone(),
+                episode: from,
+                detail: "no message of it is in the file".into(),
+            });
+        }
+        skipped.push(SkipReason::MissingEpisodes {
+            first: from,
+            count: to - from,
+        });
+        Ok(())
+    };
     for (index, part) in parts {
+        missing(next, index.min(expected_count), &mut skipped)?;
+        next = index + 1;
         match assemble(&file.meta, index, part) {
             Ok((episode, seed, start)) => {
                 windows.push((start, episode.len() as u64, file.episodes.len()));
@@ -507,7 +706,10 @@ pub fn read_demo_bytes(
         }
     }
 
+    missing(next, expected_count, &mut skipped)?;
+
     // Scenes: frame t of an episode sits at its start + t * dt.
+    windows.sort_unstable();
     let mut frames: Vec<BTreeMap<u64, SceneFrame>> = vec![BTreeMap::new(); file.episodes.len()];
     for (time, data) in scene_messages {
         let update: SceneUpdate = match serde_json::from_slice(&data) {
@@ -519,10 +721,13 @@ pub fn read_demo_bytes(
                 continue;
             }
         };
-        let window = windows
-            .iter()
-            .find(|(start, length, _)| time >= *start && time <= start + length * dt);
-        if let Some(&(start, _, position)) = window
+        // The last window starting at or before `time` (windows sorted by start below).
+        let after = windows.partition_point(|&(start, _, _)| start <= time);
+        let window = after
+            .checked_sub(1)
+            .map(|i| windows[i])
+            .filter(|&(start, length, _)| time - start <= length.saturating_mul(dt));
+        if let Some((start, _, position)) = window
             && dt > 0
             && (time - start) % dt == 0
         {
@@ -557,6 +762,26 @@ pub fn read_demo_bytes(
     }
     file.skipped = skipped;
     Ok(file)
+}
+
+/// Refuses an episode index (and a step index or length) that no file of this size can
+/// reach, before any bookkeeping is sized by it.
+fn plausible(episode: u64, step: Option<u64>, max_episodes: u64) -> Result<(), String> {
+    if episode >= max_episodes {
+        return Err(format!(
+            "episode index {episode} is beyond the {max_episodes} episodes the file's size allows"
+        ));
+    }
+    // A step takes at least one message of MIN_EPISODE_BYTES / 3 bytes.
+    let max_steps = max_episodes.saturating_mul(3);
+    if let Some(step) = step
+        && step > max_steps
+    {
+        return Err(format!(
+            "step index or length {step} is beyond the {max_steps} steps the file's size allows"
+        ));
+    }
+    Ok(())
 }
 
 /// Builds one episode from its messages, or says what is missing.
@@ -606,6 +831,15 @@ fn assemble(
             ))
         }
     };
+    // JSON has no NaN, but a number beyond f32's range decodes as infinite.
+    let finite =
+        |t: u64, what: &str, values: &[f32]| match values.iter().position(|v| !v.is_finite()) {
+            None => Ok(()),
+            Some(i) => Err(format!(
+                "step {t}: {what}[{i}] is not finite ({})",
+                values[i]
+            )),
+        };
     for (t, step) in &part.steps {
         check(
             *t,
@@ -620,6 +854,13 @@ fn assemble(
             .as_ref()
             .ok_or(format!("step {t}: action missing"))?;
         check(*t, "action", meta.action_dim, action.len())?;
+        finite(*t, "observation", &step.observation)?;
+        finite(*t, "achieved_goal", &step.achieved_goal)?;
+        finite(*t, "desired_goal", &step.desired_goal)?;
+        finite(*t, "action", action)?;
+        if let Some(reward) = step.reward {
+            finite(*t, "reward", &[reward])?;
+        }
         episode.observations.extend_from_slice(&step.observation);
         episode
             .achieved_goals
@@ -653,6 +894,8 @@ fn assemble(
         meta.goal_dim,
         final_state.achieved_goal.len(),
     )?;
+    finite(length, "observation", &final_state.observation)?;
+    finite(length, "achieved_goal", &final_state.achieved_goal)?;
     episode
         .observations
         .extend_from_slice(&final_state.observation);

@@ -1,11 +1,11 @@
 use std::collections::BTreeMap;
-use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
 use herd_core::Episode;
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{Compression, WriteOptions, Writer};
+use tempfile::NamedTempFile;
 
 use crate::messages::{
     EPISODE_CHANNEL_ID, EPISODE_SCHEMA_NAME, EPISODE_TOPIC, EpisodeMessage, SCENE_CHANNEL_ID,
@@ -27,6 +27,12 @@ pub struct WriteSettings {
     pub chunk_size: u64,
     /// zstd level; 0 = zstd's default (3). Default 0.
     pub compression_level: u32,
+    /// zstd chunks (default); false stores the chunks uncompressed, for damage and fuzz tests
+    /// that must reach the records and the JSON inside them.
+    pub compress: bool,
+    /// Chunk and section CRCs (default); false writes zeros, which MCAP readers take as "not
+    /// computed", again for damage and fuzz tests. herd's commands always write both.
+    pub checksums: bool,
 }
 
 impl Default for WriteSettings {
@@ -34,6 +40,8 @@ impl Default for WriteSettings {
         WriteSettings {
             chunk_size: 1024 * 1024,
             compression_level: 0,
+            compress: true,
+            checksums: true,
         }
     }
 }
@@ -54,15 +62,17 @@ struct Channels {
 
 /// Writes episodes into one MCAP demo file (see `docs/demo-format.md`).
 ///
-/// The file is written under a temporary name in the same directory and renamed onto
-/// `path` by [`DemoWriter::finish`]; a writer dropped without `finish` (an error, a panic, a
-/// crash) removes its temporary file and never leaves a partial file under `path`.
+/// The file is written under a temporary name in the same directory (`.<name>.<random>.tmp`)
+/// and renamed onto `path` by [`DemoWriter::finish`]; a writer dropped without `finish` (an
+/// error, a panic) removes its temporary file, and nothing ever leaves a partial file under
+/// `path`. `create` refuses a `path` that exists and is not a regular file (a directory, a
+/// device node such as `/dev/null`), whose directory entry the rename would replace.
 /// The output depends only on the metadata, the episodes, seeds and scenes: no wall-clock
 /// time goes into the file, and zstd runs single-threaded.
 pub struct DemoWriter {
     path: PathBuf,
     temp_path: PathBuf,
-    writer: Option<Writer<BufWriter<File>>>,
+    writer: Option<Writer<BufWriter<NamedTempFile>>>,
     meta: DemoMeta,
     channels: Channels,
     sequence: BTreeMap<u16, u32>,
@@ -95,18 +105,44 @@ impl DemoWriter {
             })?
             .to_string_lossy()
             .into_owned();
-        let temp_path = path.with_file_name(format!(".{file_name}.{}.tmp", std::process::id()));
-        let file = File::create(&temp_path).map_err(|source| RecordError::Io {
-            path: temp_path.clone(),
+        if let Ok(existing) = std::fs::metadata(path)
+            && !existing.is_file()
+        {
+            return Err(RecordError::Io {
+                path: path.to_path_buf(),
+                action: "create",
+                source: std::io::Error::new(
+                    std::io::ErrorKind::InvalidInput,
+                    "exists and is not a regular file; refusing to replace it",
+                ),
+            });
+        }
+        let dir = match path.parent() {
+            Some(parent) if !parent.as_os_str().is_empty() => parent,
+            _ => Path::new("."),
+        };
+        let prefix = format!(".{file_name}.");
+        let mut builder = tempfile::Builder::new();
+        builder.prefix(&prefix).suffix(".tmp");
+        // The finished file gets the permissions of any new file (0o666 less the umask), not
+        // the temporary file's private 0o600.
+        #[cfg(unix)]
+        builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
+        let file = builder.tempfile_in(dir).map_err(|source| RecordError::Io {
+            path: dir.join(format!(".{file_name}.*.tmp")),
             action: "create",
             source,
         })?;
+        let temp_path = file.path().to_path_buf();
         let mcap_error = |e: mcap::McapError| RecordError::McapWrite {
             path: path.to_path_buf(),
             detail: e.to_string(),
         };
         let mut writer = WriteOptions::new()
-            .compression(Some(Compression::Zstd))
+            .compression(settings.compress.then_some(Compression::Zstd))
+            .calculate_chunk_crcs(settings.checksums)
+            .calculate_data_section_crc(settings.checksums)
+            .calculate_summary_section_crc(settings.checksums)
             .compression_level(settings.compression_level)
             // Single-threaded zstd: deterministic bytes and no extra threads on a 2-core box.
             .compression_threads(0)
@@ -341,16 +377,12 @@ impl DemoWriter {
     /// onto its final path.
     pub fn finish(mut self) -> Result<WriteReport, RecordError> {
         let writer = self.writer.take().expect("writer is present until finish");
-        let result = self.finish_inner(writer);
-        if result.is_err() {
-            let _ = std::fs::remove_file(&self.temp_path);
-        }
-        result
+        self.finish_inner(writer)
     }
 
     fn finish_inner(
         &self,
-        mut writer: Writer<BufWriter<File>>,
+        mut writer: Writer<BufWriter<NamedTempFile>>,
     ) -> Result<WriteReport, RecordError> {
         let mut end = BTreeMap::new();
         end.insert("episodes".to_string(), self.next_episode.to_string());
@@ -368,12 +400,15 @@ impl DemoWriter {
             action: "flush",
             source: e.into_error(),
         })?;
-        file.sync_all().map_err(|source| RecordError::Io {
-            path: self.temp_path.clone(),
-            action: "sync",
-            source,
-        })?;
+        file.as_file()
+            .sync_all()
+            .map_err(|source| RecordError::Io {
+                path: self.temp_path.clone(),
+                action: "sync",
+                source,
+            })?;
         let bytes = file
+            .as_file()
             .metadata()
             .map_err(|source| RecordError::Io {
                 path: self.temp_path.clone(),
@@ -381,11 +416,11 @@ impl DemoWriter {
                 source,
             })?
             .len();
-        drop(file);
-        std::fs::rename(&self.temp_path, &self.path).map_err(|source| RecordError::Io {
+        // On failure the returned temporary file is dropped, which removes it.
+        file.persist(&self.path).map_err(|e| RecordError::Io {
             path: self.path.clone(),
             action: "rename temporary file onto",
-            source,
+            source: e.error,
         })?;
         Ok(WriteReport {
             episodes: self.next_episode,
@@ -397,10 +432,7 @@ impl DemoWriter {
 
 impl Drop for DemoWriter {
     fn drop(&mut self) {
-        if let Some(writer) = self.writer.take() {
-            // Not finished: close the stream and remove the partial file.
-            drop(writer);
-            let _ = std::fs::remove_file(&self.temp_path);
-        }
+        // Not finished: dropping the stream drops its temporary file, which removes it.
+        drop(self.writer.take());
     }
 }

@@ -294,9 +294,10 @@ fn flipped_byte_in_a_chunk_is_a_clear_error_and_salvage_keeps_the_rest() {
     let lost: Vec<u64> = file
         .skipped
         .iter()
-        .filter_map(|s| match s {
-            SkipReason::Episode { episode, .. } => Some(*episode),
-            _ => None,
+        .flat_map(|s| match s {
+            SkipReason::Episode { episode, .. } => *episode..*episode + 1,
+            SkipReason::MissingEpisodes { first, count } => *first..*first + *count,
+            _ => 0..0,
         })
         .collect();
     assert!(!lost.is_empty());
@@ -524,5 +525,46 @@ fn byte_flips_anywhere_never_crash_and_never_yield_wrong_episodes() {
         }
     }
     assert!(strict_errors > 0);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn writer_refuses_a_target_that_is_not_a_regular_file_and_keeps_normal_permissions() {
+    let dir = temp_dir("nonregular");
+    let sub = dir.join("a_directory.mcap");
+    std::fs::create_dir(&sub).unwrap();
+    let err = DemoWriter::create(&sub, &meta())
+        .err()
+        .expect("a directory is refused");
+    assert!(
+        err.to_string().contains("a_directory.mcap")
+            && err.to_string().contains("not a regular file"),
+        "{err}"
+    );
+    #[cfg(unix)]
+    {
+        let err = DemoWriter::create(Path::new("/dev/null"), &meta())
+            .err()
+            .expect("a device node is refused");
+        assert!(err.to_string().contains("/dev/null"), "{err}");
+        let path = dir.join("demo.mcap");
+        write(
+            &path,
+            &meta(),
+            &episodes(1, 5),
+            &WriteSettings::default(),
+            false,
+        );
+        use std::os::unix::fs::PermissionsExt;
+        let mode = std::fs::metadata(&path).unwrap().permissions().mode() & 0o777;
+        // The mode of any new file (0o666 less the umask), not a temporary file's 0o600.
+        let plain = dir.join("plain");
+        std::fs::write(&plain, b"x").unwrap();
+        let expected = std::fs::metadata(&plain).unwrap().permissions().mode() & 0o777;
+        assert_eq!(
+            mode, expected,
+            "mode {mode:o}, a new file gets {expected:o}"
+        );
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }
