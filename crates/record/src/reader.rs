@@ -246,7 +246,7 @@ fn scan(path: &Path, bytes: &[u8], mode: ReadMode) -> Result<Scan, RecordError> 
             }
         };
         match record {
-            Record::Chunk { header, .. } => {
+            Record::Chunk { header, data } => {
                 let ordinal = chunk_ordinal;
                 chunk_ordinal += 1;
                 let (start_s, end_s) = (
@@ -254,7 +254,14 @@ fn scan(path: &Path, bytes: &[u8], mode: ReadMode) -> Result<Scan, RecordError> 
                     ns_to_s(header.message_end_time),
                 );
                 let claimed = usize::try_from(header.uncompressed_size).unwrap_or(usize::MAX);
-                let result = if claimed > budget {
+                let plain = if header.compression.is_empty() {
+                    check_plain_chunk(&data)
+                } else {
+                    Ok(())
+                };
+                let result = if let Err(detail) = plain {
+                    Err(detail)
+                } else if claimed > budget {
                     Err(format!(
                         "the chunk claims {} bytes uncompressed, more than the {budget} bytes left \
                          of the reader's limit ({MAX_INFLATION} x the file's {} bytes)",
@@ -388,6 +395,31 @@ fn check_lengths(opcode: u8, body: &[u8]) -> Result<(), String> {
             fields.string_map("metadata map")?;
         }
         _ => {}
+    }
+    Ok(())
+}
+
+/// Checks that the records of an uncompressed chunk tile it exactly (opcode, u64 length,
+/// body; MCAP specification, "Chunk"): mcap 0.26's reader subtracts a record's claimed length
+/// from what is left of an uncompressed chunk without checking it (an overflow panic in a
+/// debug build, garbage in a release build), found by the fuzz test.
+fn check_plain_chunk(records: &[u8]) -> Result<(), String> {
+    let mut at = 0usize;
+    while at < records.len() {
+        let left = records.len() - at;
+        if left < 9 {
+            return Err(format!(
+                "{left} bytes at the end of the uncompressed chunk are too few for a record"
+            ));
+        }
+        let len = u64::from_le_bytes(records[at + 1..at + 9].try_into().expect("8 bytes"));
+        let room = (left - 9) as u64;
+        if len > room {
+            return Err(format!(
+                "a record inside the uncompressed chunk claims {len} bytes, {room} are left in the chunk"
+            ));
+        }
+        at += 9 + len as usize;
     }
     Ok(())
 }

@@ -654,3 +654,34 @@ fn a_corrupt_string_length_in_a_record_is_refused_without_allocating_by_it() {
         }
     }
 }
+
+#[test]
+fn a_record_overrunning_an_uncompressed_chunk_is_refused_without_a_panic() {
+    // Found by the long fuzz run: a u64 overwritten with 2^40 inside an uncompressed chunk
+    // made mcap's reader subtract past zero (a panic in a debug build).
+    let bytes = plain();
+    let mut at = 8;
+    while bytes[at] != 0x06 {
+        let len = u64::from_le_bytes(bytes[at + 1..at + 9].try_into().unwrap()) as usize;
+        at += 9 + len;
+    }
+    // Chunk body: three u64 and a u32, the compression string (empty: u32 0), the records'
+    // u64 length; then the first record's opcode and u64 length.
+    let records = at + 9 + 28 + 4 + 8;
+    let mut patched = bytes.clone();
+    patched[records + 1..records + 9].copy_from_slice(&(1u64 << 40).to_le_bytes());
+    let name = Path::new("overrun.mcap");
+    let (result, _) = read_is_sound(name, &patched, ReadMode::Strict);
+    let err = result.expect_err("refused");
+    assert!(
+        err.to_string().contains("claims 1099511627776 bytes"),
+        "{err}"
+    );
+    let (result, _) = read_is_sound(name, &patched, ReadMode::Salvage);
+    let file = result.unwrap();
+    assert!(
+        file.skipped
+            .iter()
+            .any(|s| matches!(s, SkipReason::DamagedChunk { chunk: 0, .. }))
+    );
+}
