@@ -270,11 +270,16 @@ fn build_chain(
         link: link.to_string(),
         context,
     };
-    let links: BTreeMap<&str, ()> = robot
-        .links
-        .iter()
-        .map(|link| (link.name.as_str(), ()))
-        .collect();
+    let mut links: BTreeMap<&str, ()> = BTreeMap::new();
+    for link in &robot.links {
+        if links.insert(link.name.as_str(), ()).is_some() {
+            return Err(KinematicsError::DuplicateName {
+                file: source.to_string(),
+                element: "link",
+                name: link.name.clone(),
+            });
+        }
+    }
     if !links.contains_key(base_link) {
         return Err(missing_link(base_link, "requested base link".to_string()));
     }
@@ -304,11 +309,16 @@ fn build_chain(
             });
         }
     }
-    let joint_names: BTreeMap<&str, ()> = robot
-        .joints
-        .iter()
-        .map(|joint| (joint.name.as_str(), ()))
-        .collect();
+    let mut joint_names: BTreeMap<&str, ()> = BTreeMap::new();
+    for joint in &robot.joints {
+        if joint_names.insert(joint.name.as_str(), ()).is_some() {
+            return Err(KinematicsError::DuplicateName {
+                file: source.to_string(),
+                element: "joint",
+                name: joint.name.clone(),
+            });
+        }
+    }
     for joint in &robot.joints {
         let Some(mimic) = &joint.mimic else {
             continue;

@@ -21,6 +21,14 @@ pub enum KinematicsError {
         link: String,
         context: String,
     },
+    /// Two links or two joints of the file share a name.
+    #[error("{file}: {element} `{name}` is defined twice")]
+    DuplicateName {
+        file: String,
+        /// `link` or `joint`.
+        element: &'static str,
+        name: String,
+    },
     /// A joint named by the caller or by a `<mimic>` does not exist.
     #[error("{file}: joint `{joint}` not found ({context})")]
     MissingJoint {

@@ -174,3 +174,65 @@ fn an_unreadable_file_is_named() {
     );
     message_names(&error, &["/nonexistent/robots/arm.urdf"]);
 }
+
+#[test]
+fn duplicate_link_or_joint_names_are_refused() {
+    let text = urdf(r#"<link name="a"/>"#);
+    let error = load(&text, "base", "tip").unwrap_err();
+    assert!(
+        matches!(&error, KinematicsError::DuplicateName { element: "link", name, .. } if name == "a"),
+        "{error:?}"
+    );
+    message_names(&error, &["robots/test.urdf", "link `a`", "twice"]);
+
+    let text = urdf(
+        r#"<link name="c"/>
+  <joint name="j2" type="fixed"><parent link="tip"/><child link="c"/></joint>"#,
+    );
+    let error = load(&text, "base", "tip").unwrap_err();
+    assert!(
+        matches!(&error, KinematicsError::DuplicateName { element: "joint", name, .. } if name == "j2"),
+        "{error:?}"
+    );
+    message_names(&error, &["robots/test.urdf", "joint `j2`", "twice"]);
+}
+
+#[test]
+fn non_finite_origins_axes_and_limits_name_the_joint() {
+    for (label, joint, words) in [
+        (
+            "origin",
+            r#"<joint name="j_bad" type="revolute"><parent link="tip"/><child link="c"/>
+    <origin xyz="0 NaN 0" rpy="0 0 0"/><axis xyz="0 0 1"/>
+    <limit lower="-1" upper="1" velocity="1" effort="1"/></joint>"#,
+            &["origin"][..],
+        ),
+        (
+            "axis",
+            r#"<joint name="j_bad" type="revolute"><parent link="tip"/><child link="c"/>
+    <axis xyz="0 inf 1"/><limit lower="-1" upper="1" velocity="1" effort="1"/></joint>"#,
+            &["axis"][..],
+        ),
+        (
+            "limit",
+            r#"<joint name="j_bad" type="prismatic"><parent link="tip"/><child link="c"/>
+    <axis xyz="1 0 0"/><limit lower="0.04" upper="0" velocity="1" effort="1"/></joint>"#,
+            &["limit", "lower 0.04 upper 0"][..],
+        ),
+        (
+            "velocity",
+            r#"<joint name="j_bad" type="revolute"><parent link="tip"/><child link="c"/>
+    <axis xyz="0 0 1"/><limit lower="-1" upper="1" velocity="NaN" effort="1"/></joint>"#,
+            &["velocity"][..],
+        ),
+    ] {
+        let text = urdf(&format!(r#"<link name="c"/>{joint}"#));
+        let error = load(&text, "base", "c").unwrap_err();
+        assert!(
+            matches!(&error, KinematicsError::InvalidJoint { joint, .. } if joint == "j_bad"),
+            "{label}: {error:?}"
+        );
+        message_names(&error, &["robots/test.urdf", "`j_bad`"]);
+        message_names(&error, words);
+    }
+}

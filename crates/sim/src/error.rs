@@ -33,6 +33,16 @@ pub enum SimError {
     /// A link has several parent joints, or the links form a loop.
     #[error("{path}: not a tree of serial chains: {detail}")]
     NonSerial { path: PathBuf, detail: String },
+    /// An element of the file holds a value the physics cannot use (a non-finite number, a
+    /// mass or inertia that is not positive, a limit whose lower bound exceeds its upper, a
+    /// duplicated name).
+    #[error("{path}: {element}: {detail}")]
+    BadElement {
+        path: PathBuf,
+        /// The element at fault, e.g. ``link `panda_link3` <inertial> <mass>``.
+        element: String,
+        detail: String,
+    },
     /// A joint of the file cannot be used in the role the config gives it.
     #[error("{path}: joint `{joint}`: expected {expected}, found {found}")]
     BadJoint {

@@ -29,8 +29,10 @@ pub(crate) struct ArmHandles {
     pub link_bodies: Vec<(String, RigidBodyHandle)>,
 }
 
-/// Reads and checks the URDF: a parseable document, every joint naming defined links, each link
-/// with at most one parent joint and no loops, and the named base, tip and finger elements.
+/// Reads and checks the URDF: a parseable document, unique link and joint names, every number
+/// the physics uses finite and in range ([`check_values`]), every joint naming defined links,
+/// each link with at most one parent joint and no loops, and the named base, tip and finger
+/// elements.
 pub(crate) fn read_urdf(path: &Path, config: &RobotConfig) -> Result<urdf_rs::Robot, SimError> {
     let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
         path: path.to_path_buf(),
@@ -40,6 +42,7 @@ pub(crate) fn read_urdf(path: &Path, config: &RobotConfig) -> Result<urdf_rs::Ro
         path: path.to_path_buf(),
         message: e.to_string(),
     })?;
+    check_values(path, &robot)?;
     let link_names: BTreeMap<&str, usize> = robot
         .links
         .iter()
@@ -123,6 +126,264 @@ pub(crate) fn read_urdf(path: &Path, config: &RobotConfig) -> Result<urdf_rs::Ro
         }
     }
     Ok(robot)
+}
+
+/// Largest magnitude of any number in a robot file (metres, radians, kilograms, kg m²,
+/// newtons, m/s): the physics runs in `f32`, where products of larger values overflow or
+/// lose every digit of the smaller ones. A real arm's values are below 1e4.
+pub(crate) const MAX_MAGNITUDE: f64 = 1e6;
+
+fn fits(v: f64) -> bool {
+    v.is_finite() && v.abs() <= MAX_MAGNITUDE
+}
+
+/// Smallest positive mass of a link, kg (the Panda's fingers weigh 0.015 kg).
+pub(crate) const MIN_MASS: f64 = 1e-6;
+/// Smallest principal moment of a massive link, kg m² (the Panda's fingers: 9.25e-7).
+pub(crate) const MIN_INERTIA: f64 = 1e-12;
+/// Largest ratio between a link's largest and smallest diagonal moment: beyond it the
+/// smaller one is lost in `f32` sums and the body's inertia becomes singular.
+pub(crate) const MAX_INERTIA_RATIO: f64 = 1e6;
+
+/// Relative slack allowed on the triangle inequality of the principal moments of inertia
+/// (`ixx + iyy >= izz` and its permutations), for values rounded in the file.
+const INERTIA_SLACK: f64 = 1e-6;
+
+/// Checks every number of the file the physics engine will use, so that a bad value is an
+/// error naming the element here rather than a NaN or a panic inside the physics step.
+/// "Finite" below means finite and within ±[`MAX_MAGNITUDE`]. Unique link and joint names;
+/// finite `<origin>`s; per link a finite, non-negative mass, a
+/// finite inertia that, for a positive mass, is positive definite and satisfies the triangle
+/// inequality of a rigid body's moments (Featherstone, *Rigid Body Dynamics Algorithms*, 2008,
+/// §2.16), zero inertia for a zero mass; finite, positive collision and visual sizes; per
+/// joint a finite, non-zero axis for a movable joint, finite `lower < upper` limits for
+/// revolute and prismatic joints, finite non-negative `effort` and `velocity`, finite
+/// `<dynamics>`, `<mimic>` and `<safety_controller>` values. A link moved by a non-fixed
+/// joint must have a positive mass (rapier cannot integrate a massless moving link).
+pub(crate) fn check_values(path: &Path, robot: &urdf_rs::Robot) -> Result<(), SimError> {
+    let bad = |element: String, detail: String| SimError::BadElement {
+        path: path.to_path_buf(),
+        element,
+        detail,
+    };
+    let finite_pose = |element: String, pose: &urdf_rs::Pose| -> Result<(), SimError> {
+        if pose.xyz.iter().chain(pose.rpy.iter()).all(|v| fits(*v)) {
+            Ok(())
+        } else {
+            Err(bad(
+                element,
+                format!(
+                    "non-finite value or one beyond ±{MAX_MAGNITUDE:e} (xyz {:?}, rpy {:?})",
+                    *pose.xyz, *pose.rpy
+                ),
+            ))
+        }
+    };
+    let mut names = BTreeMap::new();
+    for link in &robot.links {
+        if names.insert(link.name.as_str(), ()).is_some() {
+            return Err(bad(
+                format!("link `{}`", link.name),
+                "the name is defined twice".into(),
+            ));
+        }
+    }
+    let mut joint_names = BTreeMap::new();
+    for joint in &robot.joints {
+        if joint_names.insert(joint.name.as_str(), ()).is_some() {
+            return Err(bad(
+                format!("joint `{}`", joint.name),
+                "the name is defined twice".into(),
+            ));
+        }
+    }
+    let moved: BTreeMap<&str, &str> = robot
+        .joints
+        .iter()
+        .filter(|j| j.joint_type != JointType::Fixed)
+        .map(|j| (j.child.link.as_str(), j.name.as_str()))
+        .collect();
+    for link in &robot.links {
+        let element = |part: &str| format!("link `{}` {part}", link.name);
+        let inertial = &link.inertial;
+        finite_pose(element("<inertial> <origin>"), &inertial.origin)?;
+        let mass = inertial.mass.value;
+        if !(fits(mass) && mass >= 0.0) {
+            return Err(bad(
+                element("<inertial> <mass>"),
+                format!("must be finite, >= 0 and at most {MAX_MAGNITUDE:e}, found {mass}"),
+            ));
+        }
+        let i = &inertial.inertia;
+        let values = [i.ixx, i.ixy, i.ixz, i.iyy, i.iyz, i.izz];
+        if values.iter().any(|v| !fits(*v)) {
+            return Err(bad(
+                element("<inertial> <inertia>"),
+                format!(
+                    "non-finite value or one beyond ±{MAX_MAGNITUDE:e} (ixx, ixy, ixz, iyy, iyz, izz = {values:?})"
+                ),
+            ));
+        }
+        if mass == 0.0 {
+            if let Some(joint) = moved.get(link.name.as_str()) {
+                return Err(bad(
+                    element("<inertial> <mass>"),
+                    format!("is 0 (or <inertial> is missing) but joint `{joint}` moves the link"),
+                ));
+            }
+            if values.iter().any(|&v| v != 0.0) {
+                return Err(bad(
+                    element("<inertial> <inertia>"),
+                    format!("a link of mass 0 must have zero inertia, found {values:?}"),
+                ));
+            }
+        } else {
+            let (xx, yy, zz) = (i.ixx, i.iyy, i.izz);
+            // Leading principal minors of the symmetric tensor (Sylvester's criterion).
+            let m2 = xx * yy - i.ixy * i.ixy;
+            let m3 = xx * (yy * zz - i.iyz * i.iyz) - i.ixy * (i.ixy * zz - i.iyz * i.ixz)
+                + i.ixz * (i.ixy * i.iyz - yy * i.ixz);
+            if !(xx > 0.0 && m2 > 0.0 && m3 > 0.0) {
+                return Err(bad(
+                    element("<inertial> <inertia>"),
+                    format!(
+                        "must be positive definite for mass {mass}, found ixx, ixy, ixz, iyy, iyz, izz = {values:?}"
+                    ),
+                ));
+            }
+            let largest = xx.max(yy).max(zz);
+            if mass < MIN_MASS
+                || xx.min(yy).min(zz) < (MIN_INERTIA).max(largest / MAX_INERTIA_RATIO)
+            {
+                return Err(bad(
+                    element("<inertial>"),
+                    format!(
+                        "mass {mass} and moments ixx = {xx}, iyy = {yy}, izz = {zz}: a moving body needs a mass of at least {MIN_MASS:e} kg and moments of at least {MIN_INERTIA:e} kg m², the smallest at least 1/{MAX_INERTIA_RATIO:e} of the largest (the physics runs in f32)"
+                    ),
+                ));
+            }
+            let slack = INERTIA_SLACK * (xx + yy + zz);
+            if xx + yy + slack < zz || yy + zz + slack < xx || zz + xx + slack < yy {
+                return Err(bad(
+                    element("<inertial> <inertia>"),
+                    format!(
+                        "ixx = {xx}, iyy = {yy}, izz = {zz} break the triangle inequality of a rigid body (each moment at most the sum of the other two)"
+                    ),
+                ));
+            }
+        }
+        let shapes = link
+            .collision
+            .iter()
+            .map(|c| ("<collision>", &c.origin, &c.geometry))
+            .chain(
+                link.visual
+                    .iter()
+                    .map(|v| ("<visual>", &v.origin, &v.geometry)),
+            );
+        for (kind, origin, geometry) in shapes {
+            finite_pose(element(&format!("{kind} <origin>")), origin)?;
+            let (shape, sizes): (&str, Vec<f64>) = match geometry {
+                urdf_rs::Geometry::Box { size } => ("<box size>", size.to_vec()),
+                urdf_rs::Geometry::Cylinder { radius, length } => {
+                    ("<cylinder>", vec![*radius, *length])
+                }
+                urdf_rs::Geometry::Capsule { radius, length } => {
+                    ("<capsule>", vec![*radius, *length])
+                }
+                urdf_rs::Geometry::Sphere { radius } => ("<sphere radius>", vec![*radius]),
+                urdf_rs::Geometry::Mesh { scale, .. } => (
+                    "<mesh scale>",
+                    scale.map(|s| s.to_vec()).unwrap_or_else(|| vec![1.0]),
+                ),
+            };
+            if sizes.iter().any(|v| !(fits(*v) && *v > 0.0)) {
+                return Err(bad(
+                    element(&format!("{kind} {shape}")),
+                    format!(
+                        "sizes must be finite, positive and at most {MAX_MAGNITUDE:e}, found {sizes:?}"
+                    ),
+                ));
+            }
+        }
+    }
+    for joint in &robot.joints {
+        let element = |part: &str| format!("joint `{}` {part}", joint.name);
+        finite_pose(element("<origin>"), &joint.origin)?;
+        let movable = joint.joint_type != JointType::Fixed;
+        let axis = *joint.axis.xyz;
+        if movable {
+            let length = axis.iter().map(|v| v * v).sum::<f64>().sqrt();
+            if !(fits(length) && length > 1e-9) {
+                return Err(bad(
+                    element("<axis xyz>"),
+                    format!("must be a finite, non-zero vector, found {axis:?}"),
+                ));
+            }
+        }
+        let limit = &joint.limit;
+        if matches!(joint.joint_type, JointType::Revolute | JointType::Prismatic)
+            && !(fits(limit.lower) && fits(limit.upper) && limit.lower < limit.upper)
+        {
+            return Err(bad(
+                element("<limit>"),
+                format!(
+                    "needs finite lower < upper within ±{MAX_MAGNITUDE:e}, found lower {} upper {}",
+                    limit.lower, limit.upper
+                ),
+            ));
+        }
+        for (field, value) in [("effort", limit.effort), ("velocity", limit.velocity)] {
+            if !(fits(value) && value >= 0.0) {
+                return Err(bad(
+                    element(&format!("<limit {field}>")),
+                    format!("must be finite, >= 0 and at most {MAX_MAGNITUDE:e}, found {value}"),
+                ));
+            }
+        }
+        if let Some(dynamics) = &joint.dynamics {
+            for (field, value) in [
+                ("damping", dynamics.damping),
+                ("friction", dynamics.friction),
+            ] {
+                if !(fits(value) && value >= 0.0) {
+                    return Err(bad(
+                        element(&format!("<dynamics {field}>")),
+                        format!(
+                            "must be finite, >= 0 and at most {MAX_MAGNITUDE:e}, found {value}"
+                        ),
+                    ));
+                }
+            }
+        }
+        if let Some(mimic) = &joint.mimic {
+            for (field, value) in [("multiplier", mimic.multiplier), ("offset", mimic.offset)] {
+                if let Some(value) = value
+                    && !fits(value)
+                {
+                    return Err(bad(
+                        element(&format!("<mimic {field}>")),
+                        format!("must be finite and within ±{MAX_MAGNITUDE:e}, found {value}"),
+                    ));
+                }
+            }
+        }
+        if let Some(safety) = &joint.safety_controller {
+            let values = [
+                safety.soft_lower_limit,
+                safety.soft_upper_limit,
+                safety.k_position,
+                safety.k_velocity,
+            ];
+            if values.iter().any(|v| !fits(*v)) {
+                return Err(bad(
+                    element("<safety_controller>"),
+                    format!("non-finite value or one beyond ±{MAX_MAGNITUDE:e}, found {values:?}"),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// URDF `<origin>` as a rapier pose (fixed-axis roll, pitch, yaw).

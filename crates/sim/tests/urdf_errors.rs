@@ -143,3 +143,161 @@ fn another_serial_arm_loads_and_tracks_the_tool() {
         error * 1e3
     );
 }
+
+/// The Panda file with the first occurrence of `from` replaced by `to`, refused with a
+/// message naming the file and every word of `words`.
+fn refused(name: &str, from: &str, to: &str, words: &[&str]) {
+    let text = panda();
+    assert!(text.contains(from), "fixture lacks `{from}`");
+    let path = write(name, &text.replacen(from, to, 1));
+    let message = error_for(path);
+    assert!(message.contains(name), "{message}");
+    for word in words {
+        assert!(message.contains(word), "`{message}` does not name `{word}`");
+    }
+}
+
+#[test]
+fn nan_zero_or_negative_masses_are_refused_naming_the_link() {
+    // panda_link3 is moved by panda_joint3; each value used to reach the physics step.
+    for (name, mass, detail) in [
+        ("nan_mass.urdf", "NaN", "NaN"),
+        ("negative_mass.urdf", "-2.25", "-2.25"),
+        ("zero_mass.urdf", "0", "panda_joint3"),
+    ] {
+        refused(
+            name,
+            r#"<mass value="2.25"/>"#,
+            &format!(r#"<mass value="{mass}"/>"#),
+            &["link `panda_link3`", "<mass>", detail],
+        );
+    }
+}
+
+#[test]
+fn bad_inertias_are_refused_naming_the_link() {
+    let from =
+        r#"<inertia ixx="1.356e-02" ixy="0" ixz="0" iyy="1.356e-02" iyz="0" izz="5.513e-03"/>"#;
+    for (name, to, detail) in [
+        (
+            "nan_inertia.urdf",
+            r#"<inertia ixx="NaN" ixy="0" ixz="0" iyy="1.356e-02" iyz="0" izz="5.513e-03"/>"#,
+            "non-finite",
+        ),
+        (
+            "negative_inertia.urdf",
+            r#"<inertia ixx="-1.356e-02" ixy="0" ixz="0" iyy="1.356e-02" iyz="0" izz="5.513e-03"/>"#,
+            "positive definite",
+        ),
+        (
+            "zero_inertia.urdf",
+            r#"<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>"#,
+            "positive definite",
+        ),
+        (
+            "triangle_inertia.urdf",
+            r#"<inertia ixx="1e-3" ixy="0" ixz="0" iyy="1e-3" iyz="0" izz="5e-2"/>"#,
+            "triangle inequality",
+        ),
+    ] {
+        refused(name, from, to, &["link `panda_link3`", "<inertia>", detail]);
+    }
+}
+
+#[test]
+fn finger_limit_lower_above_upper_is_refused_naming_the_joint() {
+    refused(
+        "finger_limits.urdf",
+        r#"<limit lower="0.0" upper="0.04" effort="20" velocity="0.2"/>"#,
+        r#"<limit lower="0.05" upper="0.04" effort="20" velocity="0.2"/>"#,
+        &[
+            "joint `panda_finger_joint1`",
+            "<limit>",
+            "lower 0.05 upper 0.04",
+        ],
+    );
+    refused(
+        "finger_nan_limit.urdf",
+        r#"<limit lower="0.0" upper="0.04" effort="20" velocity="0.2"/>"#,
+        r#"<limit lower="0.0" upper="NaN" effort="20" velocity="0.2"/>"#,
+        &["joint `panda_finger_joint1`", "<limit>"],
+    );
+    refused(
+        "finger_nan_effort.urdf",
+        r#"<limit lower="0.0" upper="0.04" effort="20" velocity="0.2"/>"#,
+        r#"<limit lower="0.0" upper="0.04" effort="inf" velocity="0.2"/>"#,
+        &["joint `panda_finger_joint1`", "<limit effort>"],
+    );
+}
+
+#[test]
+fn non_finite_origins_axes_and_sizes_are_refused_naming_the_element() {
+    refused(
+        "finger_axis.urdf",
+        r#"<axis xyz="0 1 0"/>"#,
+        r#"<axis xyz="0 NaN 0"/>"#,
+        &["joint `panda_finger_joint1`", "<axis xyz>"],
+    );
+    refused(
+        "finger_origin.urdf",
+        r#"<origin xyz="0 0 0.0584" rpy="0 0 0"/>"#,
+        r#"<origin xyz="0 0 inf" rpy="0 0 0"/>"#,
+        &["joint `panda_finger_joint1`", "<origin>"],
+    );
+    refused(
+        "finger_box.urdf",
+        r#"<geometry><box size="0.022 0.016 0.054"/></geometry>"#,
+        r#"<geometry><box size="0.022 -0.016 0.054"/></geometry>"#,
+        &["link `panda_leftfinger`", "<box size>"],
+    );
+    refused(
+        "inertial_origin.urdf",
+        r#"<origin xyz="0 0.008 0.027" rpy="0 0 0"/>"#,
+        r#"<origin xyz="0 0.008 0.027" rpy="NaN 0 0"/>"#,
+        &["link `panda_leftfinger`", "<inertial> <origin>"],
+    );
+}
+
+#[test]
+fn duplicate_link_or_joint_names_are_refused() {
+    refused(
+        "duplicate_link.urdf",
+        r#"<link name="panda_tcp"/>"#,
+        r#"<link name="panda_tcp"/><link name="panda_tcp"/>"#,
+        &["link `panda_tcp`", "twice"],
+    );
+    let extra = r#"<link name="spare"/><joint name="panda_joint4" type="fixed"><parent link="panda_hand"/><child link="spare"/></joint></robot>"#;
+    let path = write("duplicate_joint.urdf", &panda().replace("</robot>", extra));
+    let message = error_for(path);
+    assert!(
+        message.contains("duplicate_joint.urdf")
+            && message.contains("joint `panda_joint4`")
+            && message.contains("twice"),
+        "{message}"
+    );
+}
+
+#[test]
+fn values_beyond_f32_physics_are_refused_naming_the_element() {
+    // Both found by the fuzz test (`fuzz_urdf.rs`); each panicked in a clamp inside the
+    // physics step: a finite f64 that is infinite in f32, and a moment of inertia lost next
+    // to the other two in f32.
+    refused(
+        "huge_origin.urdf",
+        r#"<origin xyz="0 0 0.035" rpy="0 0 0"/>"#,
+        r#"<origin xyz="0 0 0.035" rpy="0 0 1e300"/>"#,
+        &["<origin>", "1e6"],
+    );
+    refused(
+        "tiny_inertia.urdf",
+        r#"iyy="6.223e-03""#,
+        r#"iyy="1e-300""#,
+        &["link `panda_link2`", "<inertial>", "moments"],
+    );
+    refused(
+        "tiny_mass.urdf",
+        r#"<mass value="2.25"/>"#,
+        r#"<mass value="1e-9"/>"#,
+        &["link `panda_link3`", "<inertial>", "mass"],
+    );
+}
