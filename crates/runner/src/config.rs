@@ -32,18 +32,19 @@ pub struct TrainConfig {
 pub struct DemoSettings {
     /// Demo file: MCAP (`herd-record` format) or the reference's `.npz`.
     pub file: PathBuf,
-    /// Use the first `n_demos` episodes of the file [all].
+    /// Use the first `n_demos` episodes of the file [all]; 1..=1,000,000.
     #[serde(default)]
     pub n_demos: Option<usize>,
     /// Demo rows in each batch, N_D [batch_size / 8, as Nair et al.'s 128 of 1024]; 0 keeps
-    /// demos out of the batches (they still feed the normaliser and resets).
+    /// demos out of the batches (they still feed the normaliser and resets); below
+    /// `training.batch_size`.
     #[serde(default)]
     pub demo_batch_size: Option<usize>,
     /// Behaviour-cloning loss on demo rows; absent = none.
     #[serde(default)]
     pub behaviour_cloning: Option<BcSettings>,
     /// Fraction of training episodes that start from a state of a demo with that demo's final
-    /// achieved goal as the goal [0]. Needs demo seeds (MCAP files from `gen-demos`).
+    /// achieved goal as the goal [0]; in [0, 1]. Needs demo seeds (MCAP files from `gen-demos`).
     #[serde(default)]
     pub reset_fraction: f32,
     /// Zuo et al.'s supervised margin loss on the critic; absent = none.
@@ -61,17 +62,18 @@ pub struct DemoSettings {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct IntegratedReplaySettings {
-    /// Fraction of rows from all self-generated transitions [0.7].
+    /// Fraction of rows from all self-generated transitions [0.7]; in [0, 1], and the three
+    /// fractions sum to 1.
     #[serde(default = "default_mix_replay")]
     pub replay: f32,
-    /// Fraction of rows from the demos [0.2].
+    /// Fraction of rows from the demos [0.2]; in [0, 1].
     #[serde(default = "default_mix_demo")]
     pub demo: f32,
-    /// Fraction of rows from the good (or best) transitions [0.1].
+    /// Fraction of rows from the good (or best) transitions [0.1]; in [0, 1].
     #[serde(default = "default_mix_good")]
     pub good: f32,
     /// A transition is good when its reward is above this (task units; −0.5 separates the
-    /// sparse tasks' 0 from −1) [−0.5].
+    /// sparse tasks' 0 from −1) [−0.5]; finite.
     #[serde(default = "default_r_th")]
     pub reward_threshold: f32,
 }
@@ -93,10 +95,10 @@ fn default_r_th() -> f32 {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BcSettings {
-    /// Weight of the RL actor loss [0.001].
+    /// Weight of the RL actor loss [0.001]; finite, in [0, 1e6].
     #[serde(default = "default_lambda1")]
     pub lambda1: f32,
-    /// Weight of the summed BC loss [0.0078 ≈ 1/128].
+    /// Weight of the summed BC loss [0.0078 ≈ 1/128]; finite, in [0, 1e6].
     #[serde(default = "default_lambda2")]
     pub lambda2: f32,
     /// Apply the Q-filter [true].
@@ -115,16 +117,16 @@ fn default_lambda2() -> f32 {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SupervisedCriticSettings {
-    /// Agreement radius in action units [0.1].
+    /// Agreement radius in action units [0.1]; finite, in [0, 1e6].
     #[serde(default = "default_zuo_eps")]
     pub epsilon: f32,
-    /// Margin added where the actor disagrees with the demonstrator [0.5].
+    /// Margin added where the actor disagrees with the demonstrator [0.5]; finite, in [0, 1e6].
     #[serde(default = "default_zuo_margin")]
     pub margin: f32,
-    /// Weight λ [1.0].
+    /// Weight λ [1.0]; finite, in [0, 1e6].
     #[serde(default = "default_zuo_lambda")]
     pub lambda: f32,
-    /// Active during the first `xi_episodes` training episodes [500].
+    /// Active during the first `xi_episodes` training episodes [500]; at most 1e9.
     #[serde(default = "default_xi")]
     pub xi_episodes: u64,
 }
@@ -150,15 +152,18 @@ fn default_xi() -> u64 {
 pub enum EnvConfig {
     /// Gymnasium Pendulum-v1.
     Pendulum,
-    /// Bit flipping with `n` bits.
+    /// Bit flipping with `n` bits, 1..=1024.
     BitFlip { n: usize },
-    /// The 2-D driving track (Zuo et al.'s testbed stand-in), `max_steps` per episode.
+    /// The 2-D driving track (Zuo et al.'s testbed stand-in), `max_steps` per episode
+    /// (1..=100,000).
     Driving {
         #[serde(default = "default_driving_steps")]
         max_steps: usize,
     },
     /// The simulated arm (herd-sim): `task = "pick_place"` etc., every other key of
-    /// `herd_sim::ArmEnvConfig` allowed.
+    /// `herd_sim::ArmEnvConfig` allowed. The runner bounds its sizes: the episode limit
+    /// (`max_episode_steps` plus Stack's extra steps) 1..=100,000 steps,
+    /// `physics.substeps` and `physics.solver_iterations` 1..=1000.
     Arm(herd_sim::ArmEnvConfig),
 }
 
@@ -172,24 +177,24 @@ fn default_driving_steps() -> usize {
 pub enum AlgoConfig {
     /// DDPG (optionally TD3) for continuous actions.
     Ddpg {
-        /// Hidden widths [256, 256, 256] (reference).
+        /// Hidden widths [256, 256, 256] (reference); at most 8 layers of 1..=4096 units.
         #[serde(default = "default_hidden")]
         hidden: Vec<usize>,
-        /// Actor Adam learning rate [1e-3].
+        /// Actor Adam learning rate [1e-3]; finite, in (0, 1].
         #[serde(default = "default_lr")]
         actor_lr: f32,
-        /// Critic Adam learning rate [1e-3].
+        /// Critic Adam learning rate [1e-3]; finite, in (0, 1].
         #[serde(default = "default_lr")]
         critic_lr: f32,
-        /// Discount; default `1 − 1/T` with T the episode length (reference).
+        /// Discount; default `1 − 1/T` with T the episode length (reference); in (0, 1).
         gamma: Option<f32>,
-        /// Target update factor [0.95 per cycle] (reference).
+        /// Target update factor [0.95 per cycle] (reference); in [0, 1].
         #[serde(default = "default_polyak")]
         polyak: f32,
         /// When the targets move [cycle] (reference); `update` for SB3-style soft updates.
         #[serde(default)]
         target_update: TargetUpdate,
-        /// Weight of `mean (π/max_u)²` in the actor loss [1.0] (reference).
+        /// Weight of `mean (π/max_u)²` in the actor loss [1.0] (reference); in [0, 1e6].
         #[serde(default = "default_action_l2")]
         action_l2: f32,
         /// Clip the critic target to `[−1/(1−γ), 0]` [true] (reference, sparse rewards).
@@ -204,15 +209,16 @@ pub enum AlgoConfig {
     },
     /// DQN for discrete actions.
     Dqn {
-        /// Hidden widths [256] (HER paper's bit-flipping network).
+        /// Hidden widths [256] (HER paper's bit-flipping network); at most 8 layers of
+        /// 1..=4096 units.
         #[serde(default = "default_dqn_hidden")]
         hidden: Vec<usize>,
-        /// Adam learning rate [1e-3].
+        /// Adam learning rate [1e-3]; finite, in (0, 1].
         #[serde(default = "default_lr")]
         lr: f32,
-        /// Discount; default `1 − 1/T`.
+        /// Discount; default `1 − 1/T`; in (0, 1).
         gamma: Option<f32>,
-        /// Target update factor per cycle [0.95].
+        /// Target update factor per cycle [0.95]; in [0, 1].
         #[serde(default = "default_polyak")]
         polyak: f32,
         /// Double DQN [true].
@@ -267,10 +273,10 @@ pub struct HerSettings {
     /// `future` (reference), `final`, `episode` or `none`.
     #[serde(default = "default_strategy")]
     pub strategy: Strategy,
-    /// Relabelled goals per real goal: relabel probability `1 − 1/(1 + k)` [4].
+    /// Relabelled goals per real goal: relabel probability `1 − 1/(1 + k)` [4]; in [0, 1000].
     #[serde(default = "default_replay_k")]
     pub replay_k: f32,
-    /// Relabel only episodes whose achieved goal moved more than this (m); seed 002's option.
+    /// Relabel only episodes whose achieved goal moved more than this (m); finite, >= 0.
     #[serde(default)]
     pub relabel_only_if_moved: Option<f32>,
 }
@@ -309,16 +315,17 @@ pub struct Exploration {
     /// `gaussian` (reference) or `ou` (Ornstein–Uhlenbeck).
     #[serde(default)]
     pub noise: NoiseKind,
-    /// Noise scale as a fraction of `max_u` [0.2] (reference `noise_eps`; OU's σ).
+    /// Noise scale as a fraction of `max_u` [0.2] (reference `noise_eps`; OU's σ); in [0, 10].
     #[serde(default = "default_noise_eps")]
     pub noise_eps: f32,
-    /// Probability of a uniform random action [0.3] (reference `random_eps`; DQN's ε).
+    /// Probability of a uniform random action [0.3] (reference `random_eps`; DQN's ε); in
+    /// [0, 1].
     #[serde(default = "default_random_eps")]
     pub random_eps: f32,
-    /// OU mean-reversion rate θ [0.15].
+    /// OU mean-reversion rate θ [0.15]; in [0, 1].
     #[serde(default = "default_ou_theta")]
     pub ou_theta: f32,
-    /// Uniform random actions for the first `warmup_steps` environment steps [0].
+    /// Uniform random actions for the first `warmup_steps` environment steps [0]; at most 1e9.
     #[serde(default)]
     pub warmup_steps: u64,
 }
@@ -358,37 +365,40 @@ pub enum NoiseKind {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Training {
-    /// Epochs [50].
+    /// Epochs [50]; 1..=100,000.
     #[serde(default = "default_epochs")]
     pub n_epochs: usize,
-    /// Cycles per epoch [50].
+    /// Cycles per epoch [50]; 1..=10,000.
     #[serde(default = "default_cycles")]
     pub n_cycles: usize,
-    /// Parallel environments; each cycle collects `rollouts_per_env` episodes from each [2].
+    /// Parallel environments; each cycle collects `rollouts_per_env` episodes from each [2];
+    /// 1..=256.
     #[serde(default = "default_n_envs")]
     pub n_envs: usize,
-    /// Episodes per environment per cycle (reference `rollout_batch_size`) [1].
+    /// Episodes per environment per cycle (reference `rollout_batch_size`) [1]; 1..=256.
     #[serde(default = "one")]
     pub rollouts_per_env: usize,
-    /// Gradient updates per cycle [40].
+    /// Gradient updates per cycle [40]; 1..=100,000.
     #[serde(default = "default_batches")]
     pub n_batches: usize,
-    /// Rows per update [256].
+    /// Rows per update [256]; 1..=65,536.
     #[serde(default = "default_batch_size")]
     pub batch_size: usize,
-    /// Replay capacity in transitions [1e6].
+    /// Replay capacity in transitions [1e6]; 1..=10,000,000.
     #[serde(default = "default_buffer")]
     pub buffer_size: usize,
-    /// Deterministic test episodes per epoch [10].
+    /// Deterministic test episodes per epoch [10]; 1..=10,000 (at least one: `best` is
+    /// chosen on their success rate).
     #[serde(default = "default_test")]
     pub n_test_rollouts: usize,
     /// Seed of everything [0]; `--seed` overrides it.
     #[serde(default)]
     pub seed: u64,
-    /// Threads for the matrix products and the environment steps [1].
+    /// Threads for the matrix products and the environment steps [1]; 1..=256.
     #[serde(default = "one")]
     pub threads: usize,
-    /// A checkpoint every `save_every` epochs besides `latest` and `best` [5] (reference).
+    /// A checkpoint every `save_every` epochs besides `latest` and `best` [5] (reference);
+    /// 1..=100,000.
     #[serde(default = "default_save_every")]
     pub save_every: usize,
 }
@@ -452,73 +462,334 @@ impl TrainConfig {
         toml::to_string(self).expect("configs serialise")
     }
 
-    fn validate(&self, source: &Path) -> Result<(), RunError> {
-        let bad = |field: &str, reason: &str| {
+    /// Checks every value against its documented range, after parsing: sizes have an upper
+    /// bound (see each field's doc comment and the `MAX_*` constants), rates and factors are
+    /// finite and in range. An error names the file, the section, the key and its value, e.g.
+    /// `configs/x.toml: [training] batch_size = 0: must be in 1..=65536`.
+    pub fn validate(&self, source: &Path) -> Result<(), RunError> {
+        let fail = |field: &str, value: String, reason: String| -> Result<(), RunError> {
+            let (section, key) = field.rsplit_once('.').unwrap_or(("", field));
             Err(RunError::Config {
                 file: source.to_path_buf(),
-                message: format!("field `{field}`: {reason}"),
+                message: format!("[{section}] {key} = {value}: {reason}"),
             })
         };
-        let t = &self.training;
-        for (field, v) in [
-            ("training.n_epochs", t.n_epochs),
-            ("training.n_cycles", t.n_cycles),
-            ("training.n_envs", t.n_envs),
-            ("training.rollouts_per_env", t.rollouts_per_env),
-            ("training.batch_size", t.batch_size),
-            ("training.buffer_size", t.buffer_size),
-            ("training.threads", t.threads),
-            ("training.save_every", t.save_every),
-        ] {
-            if v == 0 {
-                return bad(field, "must be positive");
+        let size = |field: &str, value: usize, max: usize| {
+            if (1..=max).contains(&value) {
+                Ok(())
+            } else {
+                fail(field, value.to_string(), format!("must be in 1..={max}"))
+            }
+        };
+        let at_most = |field: &str, value: u64, max: u64| {
+            if value <= max {
+                Ok(())
+            } else {
+                fail(field, value.to_string(), format!("must be at most {max}"))
+            }
+        };
+        // `lo` and `hi` bound `value`; `open` excludes `lo` (e.g. a learning rate of 0).
+        let real = |field: &str, value: f32, lo: f32, hi: f32, open: bool| {
+            let inside =
+                value.is_finite() && value <= hi && if open { value > lo } else { value >= lo };
+            if inside {
+                Ok(())
+            } else {
+                let low = if open { "(" } else { "[" };
+                fail(
+                    field,
+                    value.to_string(),
+                    format!("must be a finite number in {low}{lo}, {hi}]"),
+                )
+            }
+        };
+
+        // [env]
+        match &self.env {
+            EnvConfig::Pendulum => {}
+            EnvConfig::BitFlip { n } => {
+                size("env.n", *n, MAX_BITS)?;
+            }
+            EnvConfig::Driving { max_steps } => {
+                size("env.max_steps", *max_steps, MAX_EPISODE_STEPS)?;
+            }
+            EnvConfig::Arm(arm) => {
+                size(
+                    "env.max_episode_steps",
+                    arm.max_episode_steps,
+                    MAX_EPISODE_STEPS,
+                )?;
+                at_most(
+                    "env.extra_steps_per_block",
+                    arm.extra_steps_per_block as u64,
+                    MAX_EPISODE_STEPS as u64,
+                )?;
+                size("env.physics.substeps", arm.physics.substeps, MAX_SUBSTEPS)?;
+                size(
+                    "env.physics.solver_iterations",
+                    arm.physics.solver_iterations,
+                    MAX_SUBSTEPS,
+                )?;
+                arm.validate().map_err(|e| RunError::Config {
+                    file: source.to_path_buf(),
+                    message: format!("[env] {e}"),
+                })?;
+                let steps = arm.episode_steps();
+                if steps > MAX_EPISODE_STEPS {
+                    return fail(
+                        "env.max_episode_steps",
+                        arm.max_episode_steps.to_string(),
+                        format!(
+                            "with extra_steps_per_block = {} the episode limit is {steps} steps, more than {MAX_EPISODE_STEPS}",
+                            arm.extra_steps_per_block
+                        ),
+                    );
+                }
             }
         }
-        if !(0.0..=1.0).contains(&self.exploration.random_eps) {
-            return bad("exploration.random_eps", "must be a probability in [0, 1]");
-        }
-        if self.exploration.noise_eps < 0.0 || !self.exploration.noise_eps.is_finite() {
-            return bad("exploration.noise_eps", "must be a non-negative number");
-        }
-        if let Some(d) = &self.demos {
-            if !(0.0..=1.0).contains(&d.reset_fraction) {
-                return bad("demos.reset_fraction", "must be a fraction in [0, 1]");
-            }
-            if d.demo_batch_size.is_some_and(|n| n >= t.batch_size) {
-                return bad(
-                    "demos.demo_batch_size",
-                    "must be smaller than training.batch_size",
+
+        // [algo]
+        let hidden_ok = |hidden: &[usize]| {
+            if hidden.len() > MAX_DEPTH {
+                return fail(
+                    "algo.hidden",
+                    format!("{hidden:?}"),
+                    format!("at most {MAX_DEPTH} hidden layers"),
                 );
             }
+            match hidden.iter().find(|w| !(1..=MAX_WIDTH).contains(*w)) {
+                Some(w) => fail(
+                    "algo.hidden",
+                    format!("{hidden:?}"),
+                    format!("width {w}: every width must be in 1..={MAX_WIDTH}"),
+                ),
+                None => Ok(()),
+            }
+        };
+        let gamma_ok = |gamma: Option<f32>| match gamma {
+            Some(g) if !(g.is_finite() && g > 0.0 && g < 1.0) => fail(
+                "algo.gamma",
+                g.to_string(),
+                "must be a finite number in (0, 1)".into(),
+            ),
+            _ => Ok(()),
+        };
+        match &self.algo {
+            AlgoConfig::Ddpg {
+                hidden,
+                actor_lr,
+                critic_lr,
+                gamma,
+                polyak,
+                action_l2,
+                ..
+            } => {
+                hidden_ok(hidden)?;
+                real("algo.actor_lr", *actor_lr, 0.0, 1.0, true)?;
+                real("algo.critic_lr", *critic_lr, 0.0, 1.0, true)?;
+                gamma_ok(*gamma)?;
+                real("algo.polyak", *polyak, 0.0, 1.0, false)?;
+                real("algo.action_l2", *action_l2, 0.0, MAX_WEIGHT, false)?;
+            }
+            AlgoConfig::Dqn {
+                hidden,
+                lr,
+                gamma,
+                polyak,
+                ..
+            } => {
+                hidden_ok(hidden)?;
+                real("algo.lr", *lr, 0.0, 1.0, true)?;
+                gamma_ok(*gamma)?;
+                real("algo.polyak", *polyak, 0.0, 1.0, false)?;
+            }
+        }
+
+        // [her]
+        real("her.replay_k", self.her.replay_k, 0.0, MAX_REPLAY_K, false)?;
+        if let Some(moved) = self.her.relabel_only_if_moved {
+            real("her.relabel_only_if_moved", moved, 0.0, f32::MAX, false)?;
+        }
+
+        // [exploration]
+        let x = &self.exploration;
+        real("exploration.noise_eps", x.noise_eps, 0.0, MAX_NOISE, false)?;
+        real("exploration.random_eps", x.random_eps, 0.0, 1.0, false)?;
+        real("exploration.ou_theta", x.ou_theta, 0.0, 1.0, false)?;
+        at_most("exploration.warmup_steps", x.warmup_steps, MAX_STEPS)?;
+
+        // [training]
+        let t = &self.training;
+        size("training.n_epochs", t.n_epochs, MAX_EPOCHS)?;
+        size("training.n_cycles", t.n_cycles, MAX_CYCLES)?;
+        size("training.n_envs", t.n_envs, MAX_ENVS)?;
+        size("training.rollouts_per_env", t.rollouts_per_env, MAX_ENVS)?;
+        size("training.n_batches", t.n_batches, MAX_BATCHES)?;
+        size("training.batch_size", t.batch_size, MAX_BATCH_SIZE)?;
+        size("training.buffer_size", t.buffer_size, MAX_BUFFER_SIZE)?;
+        size(
+            "training.n_test_rollouts",
+            t.n_test_rollouts,
+            MAX_TEST_ROLLOUTS,
+        )?;
+        size("training.threads", t.threads, MAX_THREADS)?;
+        size("training.save_every", t.save_every, MAX_EPOCHS)?;
+
+        // [demos]
+        if let Some(d) = &self.demos {
             if matches!(self.algo, AlgoConfig::Dqn { .. }) {
-                return bad("demos", "learning from demonstrations needs `ddpg`");
+                return fail(
+                    "demos.file",
+                    format!("{:?}", d.file.display().to_string()),
+                    "learning from demonstrations needs `[algo] kind = \"ddpg\"`".into(),
+                );
+            }
+            if let Some(n) = d.n_demos {
+                size("demos.n_demos", n, MAX_DEMOS)?;
+            }
+            if let Some(n) = d.demo_batch_size
+                && n >= t.batch_size
+            {
+                return fail(
+                    "demos.demo_batch_size",
+                    n.to_string(),
+                    format!(
+                        "must be smaller than [training] batch_size = {}",
+                        t.batch_size
+                    ),
+                );
+            }
+            real("demos.reset_fraction", d.reset_fraction, 0.0, 1.0, false)?;
+            if let Some(bc) = &d.behaviour_cloning {
+                real(
+                    "demos.behaviour_cloning.lambda1",
+                    bc.lambda1,
+                    0.0,
+                    MAX_WEIGHT,
+                    false,
+                )?;
+                real(
+                    "demos.behaviour_cloning.lambda2",
+                    bc.lambda2,
+                    0.0,
+                    MAX_WEIGHT,
+                    false,
+                )?;
+            }
+            if let Some(sc) = &d.supervised_critic {
+                real(
+                    "demos.supervised_critic.epsilon",
+                    sc.epsilon,
+                    0.0,
+                    MAX_WEIGHT,
+                    false,
+                )?;
+                real(
+                    "demos.supervised_critic.margin",
+                    sc.margin,
+                    0.0,
+                    MAX_WEIGHT,
+                    false,
+                )?;
+                real(
+                    "demos.supervised_critic.lambda",
+                    sc.lambda,
+                    0.0,
+                    MAX_WEIGHT,
+                    false,
+                )?;
+                at_most(
+                    "demos.supervised_critic.xi_episodes",
+                    sc.xi_episodes,
+                    MAX_STEPS,
+                )?;
+            }
+            if let Some(mix) = &d.integrated_replay {
+                real(
+                    "demos.integrated_replay.replay",
+                    mix.replay,
+                    0.0,
+                    1.0,
+                    false,
+                )?;
+                real("demos.integrated_replay.demo", mix.demo, 0.0, 1.0, false)?;
+                real("demos.integrated_replay.good", mix.good, 0.0, 1.0, false)?;
+                let sum = mix.replay + mix.demo + mix.good;
+                if (sum - 1.0).abs() > 1e-4 {
+                    return fail(
+                        "demos.integrated_replay.replay",
+                        mix.replay.to_string(),
+                        format!("replay + demo + good must be 1, found {sum}"),
+                    );
+                }
+                real(
+                    "demos.integrated_replay.reward_threshold",
+                    mix.reward_threshold,
+                    f32::MIN,
+                    f32::MAX,
+                    false,
+                )?;
             }
         }
-        if let EnvConfig::Arm(arm) = &self.env {
-            arm.validate().map_err(|e| RunError::Config {
-                file: source.to_path_buf(),
-                message: format!("[env]: {e}"),
-            })?;
-        }
-        if self.her.replay_k < 0.0 || !self.her.replay_k.is_finite() {
-            return bad("her.replay_k", "must be a non-negative number");
-        }
+
         match (&self.env, &self.algo) {
-            (EnvConfig::BitFlip { .. }, AlgoConfig::Ddpg { .. }) => {
-                bad("algo.kind", "bit flipping has discrete actions: use `dqn`")
-            }
+            (EnvConfig::BitFlip { .. }, AlgoConfig::Ddpg { .. }) => fail(
+                "algo.kind",
+                "\"ddpg\"".into(),
+                "bit flipping has discrete actions: use `dqn`".into(),
+            ),
             (
                 EnvConfig::Pendulum | EnvConfig::Driving { .. } | EnvConfig::Arm(_),
                 AlgoConfig::Dqn { .. },
-            ) => bad(
+            ) => fail(
                 "algo.kind",
-                "this environment has continuous actions: use `ddpg`",
+                "\"dqn\"".into(),
+                "this environment has continuous actions: use `ddpg`".into(),
             ),
-            (EnvConfig::BitFlip { n }, _) if *n == 0 => bad("env.n", "needs at least one bit"),
             _ => Ok(()),
         }
     }
 }
+
+/// Upper bound of every size in a config; each field's doc comment repeats its bound. They
+/// keep a typo (`hidden = [100000000]`) from becoming an allocation of the machine's memory
+/// or a run of years, while leaving an order of magnitude or more above every shipped config.
+pub const MAX_EPISODE_STEPS: usize = 100_000;
+/// Bits of the bit-flipping environment (`[env] n`).
+pub const MAX_BITS: usize = 1024;
+/// Physics substeps and solver iterations per control step.
+pub const MAX_SUBSTEPS: usize = 1000;
+/// Hidden layers of a network.
+pub const MAX_DEPTH: usize = 8;
+/// Units of one hidden layer.
+pub const MAX_WIDTH: usize = 4096;
+/// Epochs of a run (and `save_every`).
+pub const MAX_EPOCHS: usize = 100_000;
+/// Cycles per epoch.
+pub const MAX_CYCLES: usize = 10_000;
+/// Parallel environments, and episodes per environment per cycle.
+pub const MAX_ENVS: usize = 256;
+/// Gradient updates per cycle.
+pub const MAX_BATCHES: usize = 100_000;
+/// Rows per update.
+pub const MAX_BATCH_SIZE: usize = 65_536;
+/// Replay capacity in transitions.
+pub const MAX_BUFFER_SIZE: usize = 10_000_000;
+/// Test episodes per epoch.
+pub const MAX_TEST_ROLLOUTS: usize = 10_000;
+/// Threads.
+pub const MAX_THREADS: usize = 256;
+/// Demos taken from the file.
+pub const MAX_DEMOS: usize = 1_000_000;
+/// Environment steps and episodes counted in a config (warm-up, Zuo's `xi_episodes`).
+pub const MAX_STEPS: u64 = 1_000_000_000;
+/// Loss weights and margins (`action_l2`, `lambda1`, `lambda2`, Zuo's `epsilon`, `margin`,
+/// `lambda`).
+pub const MAX_WEIGHT: f32 = 1e6;
+/// Relabelled goals per real goal (`replay_k`).
+pub const MAX_REPLAY_K: f32 = 1000.0;
+/// Exploration noise scale as a fraction of `max_u`.
+pub const MAX_NOISE: f32 = 10.0;
 
 /// Where a run writes its outputs: `runs/<config stem>-s<seed>` unless given.
 pub fn default_run_dir(config_path: &Path, seed: u64) -> PathBuf {
@@ -598,7 +869,146 @@ mod tests {
         let err = TrainConfig::from_toml(&demos, Path::new("demo.toml"))
             .unwrap_err()
             .to_string();
-        assert!(err.contains("demos.reset_fraction"), "{err}");
+        assert!(err.contains("[demos] reset_fraction = 2"), "{err}");
+    }
+
+    fn refusal(text: &str) -> String {
+        TrainConfig::from_toml(text, Path::new("configs/bounds.toml"))
+            .expect_err("the value should be refused")
+            .to_string()
+    }
+
+    #[test]
+    fn every_size_has_an_upper_bound_named_with_file_section_and_key() {
+        for (section, key, value, bound) in [
+            ("training", "batch_size", "0", "1..=65536"),
+            ("training", "batch_size", "100000", "1..=65536"),
+            ("training", "n_envs", "100000000", "1..=256"),
+            ("training", "buffer_size", "100000000000", "1..=10000000"),
+            ("training", "n_epochs", "1000000", "1..=100000"),
+            ("training", "n_cycles", "1000000", "1..=10000"),
+            ("training", "n_batches", "10000000", "1..=100000"),
+            ("training", "rollouts_per_env", "0", "1..=256"),
+            ("training", "n_test_rollouts", "0", "1..=10000"),
+            ("training", "threads", "100000", "1..=256"),
+            ("training", "save_every", "0", "1..=100000"),
+        ] {
+            let text = format!("{MINIMAL}[{section}]\n{key} = {value}\n");
+            let err = refusal(&text);
+            let expected =
+                format!("configs/bounds.toml: [{section}] {key} = {value}: must be in {bound}");
+            assert_eq!(err, expected);
+        }
+        let err =
+            refusal("[env]\nkind = \"pendulum\"\n[algo]\nkind = \"ddpg\"\nhidden = [100000000]\n");
+        assert!(
+            err.contains("[algo] hidden = [100000000]") && err.contains("1..=4096"),
+            "{err}"
+        );
+        let err = refusal(
+            "[env]\nkind = \"pendulum\"\n[algo]\nkind = \"ddpg\"\nhidden = [8, 8, 8, 8, 8, 8, 8, 8, 8]\n",
+        );
+        assert!(err.contains("at most 8 hidden layers"), "{err}");
+        let err = refusal("[env]\nkind = \"bit_flip\"\nn = 1000000000\n[algo]\nkind = \"dqn\"\n");
+        assert_eq!(
+            err,
+            "configs/bounds.toml: [env] n = 1000000000: must be in 1..=1024"
+        );
+        let err = refusal("[env]\nkind = \"bit_flip\"\nn = 0\n[algo]\nkind = \"dqn\"\n");
+        assert!(err.contains("[env] n = 0"), "{err}");
+        let err = refusal("[env]\nkind = \"driving\"\nmax_steps = 0\n[algo]\nkind = \"ddpg\"\n");
+        assert!(err.contains("[env] max_steps = 0"), "{err}");
+    }
+
+    #[test]
+    fn a_huge_episode_limit_is_reported_as_itself_not_as_gamma() {
+        let text = "[env]\nkind = \"arm\"\ntask = \"reach\"\nmax_episode_steps = 1000000000\n[algo]\nkind = \"ddpg\"\n";
+        let err = refusal(text);
+        assert_eq!(
+            err,
+            "configs/bounds.toml: [env] max_episode_steps = 1000000000: must be in 1..=100000"
+        );
+        assert!(!err.contains("gamma"), "{err}");
+        // Stack's extra steps count toward the limit, without overflowing.
+        let text = format!(
+            "[env]\nkind = \"arm\"\ntask = \"stack\"\nextra_steps_per_block = {}\n[algo]\nkind = \"ddpg\"\n",
+            i64::MAX
+        );
+        assert!(refusal(&text).contains("[env] extra_steps_per_block"));
+        let text = "[env]\nkind = \"arm\"\ntask = \"stack\"\nn_blocks = 6\nmax_episode_steps = 99999\n[algo]\nkind = \"ddpg\"\n";
+        let err = refusal(text);
+        assert!(err.contains("the episode limit is 100249 steps"), "{err}");
+    }
+
+    #[test]
+    fn rates_and_factors_must_be_finite_and_in_range() {
+        for (key, value) in [
+            ("actor_lr", "nan"),
+            ("actor_lr", "inf"),
+            ("actor_lr", "-0.001"),
+            ("actor_lr", "0.0"),
+            ("critic_lr", "nan"),
+            ("critic_lr", "2.0"),
+            ("gamma", "1.0"),
+            ("gamma", "nan"),
+            ("polyak", "1.5"),
+            ("polyak", "-inf"),
+            ("action_l2", "nan"),
+        ] {
+            let text =
+                format!("[env]\nkind = \"pendulum\"\n[algo]\nkind = \"ddpg\"\n{key} = {value}\n");
+            let err = refusal(&text);
+            assert!(
+                err.starts_with(&format!("configs/bounds.toml: [algo] {key} = ")),
+                "{err}"
+            );
+            assert!(err.contains("must be a finite number in"), "{err}");
+        }
+        let err = refusal("[env]\nkind = \"bit_flip\"\nn = 8\n[algo]\nkind = \"dqn\"\nlr = nan\n");
+        assert!(err.contains("[algo] lr = NaN"), "{err}");
+        for (section, key, value) in [
+            ("exploration", "noise_eps", "nan"),
+            ("exploration", "noise_eps", "-0.1"),
+            ("exploration", "random_eps", "1.5"),
+            ("exploration", "ou_theta", "inf"),
+            ("her", "replay_k", "nan"),
+            ("her", "relabel_only_if_moved", "-1.0"),
+        ] {
+            let err = refusal(&format!("{MINIMAL}[{section}]\n{key} = {value}\n"));
+            assert!(err.contains(&format!("[{section}] {key} = ")), "{err}");
+        }
+        let arm = "[env]\nkind = \"arm\"\ntask = \"push\"\n[algo]\nkind = \"ddpg\"\n";
+        for (section, body, needle) in [
+            (
+                "demos",
+                "reset_fraction = nan",
+                "[demos] reset_fraction = NaN",
+            ),
+            ("demos", "n_demos = 0", "[demos] n_demos = 0"),
+            (
+                "demos.behaviour_cloning",
+                "lambda2 = -1.0",
+                "[demos.behaviour_cloning] lambda2 = -1",
+            ),
+            (
+                "demos.supervised_critic",
+                "margin = inf",
+                "[demos.supervised_critic] margin = inf",
+            ),
+            (
+                "demos.integrated_replay",
+                "replay = 0.9",
+                "replay + demo + good must be 1",
+            ),
+        ] {
+            let text = if section == "demos" {
+                format!("{arm}[demos]\nfile = \"d.mcap\"\n{body}\n")
+            } else {
+                format!("{arm}[demos]\nfile = \"d.mcap\"\n[{section}]\n{body}\n")
+            };
+            let err = refusal(&text);
+            assert!(err.contains(needle), "{err}");
+        }
     }
 
     #[test]
@@ -607,6 +1017,6 @@ mod tests {
         let err = TrainConfig::from_toml(text, Path::new("c.toml"))
             .unwrap_err()
             .to_string();
-        assert!(err.contains("algo.kind"), "{err}");
+        assert!(err.contains("[algo] kind = \"ddpg\""), "{err}");
     }
 }

@@ -35,28 +35,56 @@ pub fn action_mode_name(env: &EnvConfig) -> Option<String> {
     }
 }
 
+/// Refuses a demo file recorded with another robot than the environment's: its
+/// `robot_sha256` (the SHA-256 of the robot file's bytes it was recorded with) must be the
+/// hash of the environment's robot file. A file without a hash (e.g. recorded for an
+/// environment without a robot) is not checked.
+pub fn check_robot(
+    path: &Path,
+    meta: &herd_record::DemoMeta,
+    env: &EnvConfig,
+) -> Result<(), RunError> {
+    let EnvConfig::Arm(arm) = env else {
+        return Ok(());
+    };
+    if meta.robot_sha256.is_empty() {
+        return Ok(());
+    }
+    let hash = herd_record::sha256_file(&arm.robot.urdf)?;
+    if hash == meta.robot_sha256 {
+        return Ok(());
+    }
+    Err(RunError::Config {
+        file: path.to_path_buf(),
+        message: format!(
+            "the demos were recorded with robot `{}` of sha256 {}, but this run's robot `{}` has sha256 {hash}: \
+             regenerate the demos with this robot (`cargo xtask gen-demos`)",
+            meta.robot,
+            meta.robot_sha256,
+            arm.robot.urdf.display()
+        ),
+    })
+}
+
 impl Demos {
-    /// Loads `settings.file`, refusing a file made for another task, action mode or dimensions
-    /// before any training starts.
+    /// Loads `settings.file`, refusing a file made for another task, action mode, dimensions
+    /// or robot before any training starts.
     pub fn load(
         settings: &DemoSettings,
         env: &EnvConfig,
         spec: &EnvSpec,
     ) -> Result<Self, RunError> {
         let path: &Path = &settings.file;
-        let record_err = |e: herd_record::RecordError| RunError::Config {
-            file: path.to_path_buf(),
-            message: e.to_string(),
-        };
+        // herd-record's errors name the file already.
         let (mut episodes, mut seeds) = if path.extension().is_some_and(|e| e == "npz") {
-            let episodes = herd_record::import_npz(path).map_err(record_err)?;
+            let episodes = herd_record::import_npz(path)?;
             let n = episodes.len();
             (episodes, vec![None; n])
         } else {
             let mut expect = Expect::from_spec(spec, "");
             expect.action_mode = action_mode_name(env);
-            let file =
-                herd_record::read_demo_file(path, &expect, ReadMode::Strict).map_err(record_err)?;
+            let file = herd_record::read_demo_file(path, &expect, ReadMode::Strict)?;
+            check_robot(path, &file.meta, env)?;
             (file.episodes, file.seeds)
         };
         for (i, e) in episodes.iter().enumerate() {

@@ -47,3 +47,50 @@ fn mcap_to_demo_buffer_to_mcap_is_byte_identical() {
         std::fs::read(&again).unwrap()
     );
 }
+
+#[test]
+fn demos_recorded_with_another_robot_are_refused_naming_both_hashes() {
+    let mut arm = ArmEnvConfig::for_task(Task::Reach);
+    arm.robot.urdf = workspace().join("configs/robots/panda.urdf");
+    let options = DemoOptions {
+        record_scene: false,
+        ..Default::default()
+    };
+    let generated = generate(&arm, 2, 5, &options, 1, None).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("reach.mcap");
+    write_demo_file(&path, &arm, 5, &options, &generated).unwrap();
+    let recorded = herd_record::sha256_file(&arm.robot.urdf).unwrap();
+    let spec = ArmEnv::new(arm.clone()).unwrap().spec().clone();
+    let settings: DemoSettings = toml::from_str(&format!("file = {path:?}")).unwrap();
+
+    // The same robot loads.
+    Demos::load(&settings, &EnvConfig::Arm(arm.clone()), &spec).unwrap();
+
+    // The same geometry under another file's bytes (a comment added) is another robot.
+    let other = dir.path().join("other_panda.urdf");
+    let text = std::fs::read_to_string(&arm.robot.urdf).unwrap();
+    std::fs::write(&other, format!("{text}\n<!-- edited -->\n")).unwrap();
+    let theirs = herd_record::sha256_file(&other).unwrap();
+    assert_ne!(recorded, theirs);
+    let mut changed = arm.clone();
+    changed.robot.urdf = other.clone();
+    let error = Demos::load(&settings, &EnvConfig::Arm(changed), &spec)
+        .err()
+        .expect("another robot is refused")
+        .to_string();
+    for word in [
+        path.display().to_string(),
+        other.display().to_string(),
+        recorded,
+        theirs,
+    ] {
+        assert!(error.contains(&word), "`{error}` does not name `{word}`");
+    }
+    // The file's path is named once, not twice.
+    assert_eq!(
+        error.matches(&path.display().to_string()).count(),
+        1,
+        "{error}"
+    );
+}
