@@ -6,6 +6,9 @@ use std::path::{Path, PathBuf};
 use anyhow::Result;
 use clap::Args;
 
+/// Most episodes one `eval` runs (recorded ones are held in memory before writing).
+const MAX_EPISODES: usize = 100_000;
+
 /// Arguments of `cargo xtask eval`.
 #[derive(Args)]
 pub struct EvalArgs {
@@ -19,20 +22,34 @@ pub struct EvalArgs {
     /// Score the scripted demonstrator of this arm task instead (`pick_place`, …).
     #[arg(long)]
     scripted: Option<String>,
+    /// Episodes to run, 1..=100000.
     #[arg(long, default_value_t = 100)]
     episodes: usize,
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Also write the episodes to this MCAP file (with the arm's scene channel for
     /// Foxglove; `cargo xtask inspect` reads it).
+    /// An existing file is replaced only with `--overwrite`, and never when it is the
+    /// checkpoint being scored.
     #[arg(long, conflicts_with = "scripted")]
     record: Option<PathBuf>,
+    /// Replace the `--record` file if it exists.
+    #[arg(long, requires = "record")]
+    overwrite: bool,
     #[arg(long)]
     json: bool,
 }
 
 /// Runs `cargo xtask eval`.
 pub fn run(args: EvalArgs) -> Result<()> {
+    anyhow::ensure!(
+        (1..=MAX_EPISODES).contains(&args.episodes),
+        "--episodes {}: must be in 1..={MAX_EPISODES} (a success rate over no episode is no data)",
+        args.episodes
+    );
+    if let (Some(record), Some(checkpoint)) = (&args.record, &args.checkpoint) {
+        crate::output::check_target(record, "--record", args.overwrite, &[checkpoint])?;
+    }
     match (&args.checkpoint, &args.scripted) {
         (None, Some(task)) => scripted(task, args.episodes, args.seed, args.json),
         (Some(checkpoint), _) => {
@@ -56,14 +73,13 @@ fn scripted(task: &str, episodes: usize, seed: u64, json: bool) -> Result<()> {
             "env_steps": (r.mean_length * r.episodes as f64).round() as u64,
             "seed": seed,
         });
-        println!("{line}");
+        crate::output::print(line)
     } else {
-        println!(
+        crate::output::print(format_args!(
             "scripted {task}: success {:.3}, mean return {:.2} over {} episodes (seed {seed})",
             r.success_rate, r.mean_return, r.episodes
-        );
+        ))
     }
-    Ok(())
 }
 
 fn policy(
@@ -78,27 +94,27 @@ fn policy(
     if let Some(path) = &record
         && !json
     {
-        println!(
+        crate::output::print(format_args!(
             "recorded {} episodes to {}",
             summary.episodes,
             path.display()
-        );
+        ))?;
     }
     if json {
-        println!("{}", serde_json::to_string(&summary)?);
+        crate::output::print(serde_json::to_string(&summary)?)?;
     } else {
-        println!(
+        crate::output::print(format_args!(
             "{}: success {:.3}, mean return {:.2} over {} episodes (seed {seed})",
             checkpoint.display(),
             summary.success_rate,
             summary.mean_return,
             summary.episodes
-        );
+        ))?;
         if let Some(d) = &summary.driving {
-            println!(
+            crate::output::print(format_args!(
                 "driving: mean track position {:+.2} (std {:.2}), mean speed {:.1} km/h",
                 d.mean_track_pos, d.std_track_pos, d.mean_speed_kmh
-            );
+            ))?;
         }
     }
     Ok(())

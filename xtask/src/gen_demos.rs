@@ -6,6 +6,11 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::Args;
 
+/// Most episodes one `gen-demos` run generates: they are all held in memory before writing.
+const MAX_EPISODES: usize = 100_000;
+/// Longest driving episode (the runner's bound on `[env] max_steps`).
+const MAX_DRIVING_STEPS: usize = herd_runner::config::MAX_EPISODE_STEPS;
+
 /// Arguments of `cargo xtask gen-demos`.
 #[derive(Args)]
 pub struct GenDemosArgs {
@@ -13,10 +18,15 @@ pub struct GenDemosArgs {
     /// track's hand-coded driver, for Zuo et al.'s experiment).
     #[arg(long)]
     task: String,
+    /// Episodes to generate, 1..=100000 (all are held in memory before the file is written).
     #[arg(long, default_value_t = 100)]
     n: usize,
+    /// Output MCAP file; an existing file is replaced only with `--overwrite`.
     #[arg(long)]
     out: PathBuf,
+    /// Replace `--out` if it exists (never a directory or a device node).
+    #[arg(long)]
+    overwrite: bool,
     #[arg(long, default_value_t = 0)]
     seed: u64,
     #[arg(long, default_value_t = 2)]
@@ -54,7 +64,17 @@ pub fn run(args: GenDemosArgs) -> Result<()> {
         only_successful,
         driving_steps,
         json,
+        overwrite,
     } = args;
+    anyhow::ensure!(
+        (1..=MAX_EPISODES).contains(&n),
+        "--n {n}: must be in 1..={MAX_EPISODES}"
+    );
+    anyhow::ensure!(
+        (1..=MAX_DRIVING_STEPS).contains(&driving_steps),
+        "--driving-steps {driving_steps}: must be in 1..={MAX_DRIVING_STEPS}"
+    );
+    crate::output::check_target(&out, "--out", overwrite, &[])?;
     let options = herd_demos::DemoOptions {
         action_noise,
         waypoint_jitter,
@@ -75,9 +95,18 @@ pub fn run(args: GenDemosArgs) -> Result<()> {
         herd_demos::gen_demos_command(&task, n, &out, seed, threads, options, !json)?
     };
     if json {
-        println!("{}", serde_json::to_string(&summary)?);
+        crate::output::print(serde_json::to_string(&summary)?)
+    } else if summary.episodes == 0 {
+        // Only with --only-successful: nothing to average.
+        crate::output::print(format_args!(
+            "{}: no {} demo kept (none of the {n} episodes succeeded), {} bytes, {:.1} s",
+            out.display(),
+            summary.task,
+            summary.bytes,
+            summary.wall_s
+        ))
     } else {
-        println!(
+        crate::output::print(format_args!(
             "{}: {} {} demos, success rate {:.3}, mean length {:.1}, {} bytes, {:.1} s",
             out.display(),
             summary.episodes,
@@ -86,7 +115,6 @@ pub fn run(args: GenDemosArgs) -> Result<()> {
             summary.mean_length,
             summary.bytes,
             summary.wall_s
-        );
+        ))
     }
-    Ok(())
 }

@@ -14,6 +14,5 @@ pub struct InspectArgs {
 
 /// Runs `cargo xtask inspect`.
 pub fn run(args: InspectArgs) -> Result<()> {
-    println!("{}", herd_demos::inspect_command(&args.file)?);
-    Ok(())
+    crate::output::print(herd_demos::inspect_command(&args.file)?)
 }

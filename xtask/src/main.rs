@@ -7,13 +7,16 @@
 //! demo generation, benchmarks) runs in-process. One module per command.
 //!
 //! It may depend on any herd crate; nothing depends on it. It is the only crate that uses
-//! `anyhow` and `clap`. Limitations: one process; long jobs are interrupted by Ctrl-C without
-//! a final summary (checkpoints written so far stay valid, they are written atomically).
+//! `anyhow` and `clap`. Commands that write refuse an existing target unless `--overwrite` and
+//! never write over their input; a closed standard output ends the process quietly (SIGPIPE).
+//! Limitations: one process; long jobs are interrupted by Ctrl-C without a final summary
+//! (checkpoints written so far stay valid, they are written atomically).
 
 mod bench;
 mod eval;
 mod gen_demos;
 mod inspect;
+mod output;
 mod report;
 mod train;
 
@@ -53,9 +56,22 @@ enum Command {
 }
 
 fn main() {
+    restore_sigpipe();
     if let Err(e) = run(Cli::parse()) {
         eprintln!("error: {e:#}");
         std::process::exit(1);
+    }
+}
+
+/// Rust ignores SIGPIPE, so printing into a closed pipe (`cargo xtask inspect F | true`)
+/// would panic; with the default action restored the process ends quietly on it, as a Unix
+/// tool does (POSIX.1-2017, `signal.h`: the default action of SIGPIPE terminates the process).
+fn restore_sigpipe() {
+    #[cfg(unix)]
+    // SAFETY: called first in `main`, before any other thread exists; `signal` with `SIG_DFL`
+    // installs no handler code and touches no Rust state.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
 }
 
