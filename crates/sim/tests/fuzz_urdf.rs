@@ -157,6 +157,11 @@ fn fuzz_robot_files() {
                         env.step(&[0.5, -0.5, -0.5, -1.0]);
                     }
                 }
+                // A config value that no longer fits the file (e.g. `robot.rest_posture` when
+                // a mutated link name shortens the chain) names the config field instead.
+                Err(e @ herd_sim::SimError::Config { .. }) => {
+                    prop_assert!(e.to_string().contains("robot."), "{}", e)
+                }
                 Err(e) => prop_assert!(e.to_string().contains(&name), "{}", e),
             }
             Ok(())
