@@ -233,15 +233,21 @@ fn shipped_configs_are_valid() {
 #[test]
 fn non_finite_loss_stops_training_and_keeps_the_last_good_checkpoint() {
     let dir = tempfile::tempdir().unwrap();
-    let text = PENDULUM_TINY
-        .replace(
-            "polyak = 0.99",
-            "polyak = 0.99\nactor_lr = 1e30\ncritic_lr = 1e30",
-        )
-        // Epoch 0 collects 2 cycles × 2 envs × 200 steps = 800 steps: no update before epoch 1.
-        .replace("warmup_steps = 200", "warmup_steps = 801");
+    // Epoch 0 collects 2 cycles × 2 envs × 200 steps = 800 steps: no update before epoch 1.
+    let text = PENDULUM_TINY.replace("warmup_steps = 200", "warmup_steps = 801");
     let mut c = config(&text);
     c.training.n_epochs = 3;
+    // Rates a config file may not hold (its validation refuses them), set after parsing to
+    // drive the losses to infinity.
+    if let herd_runner::config::AlgoConfig::Ddpg {
+        actor_lr,
+        critic_lr,
+        ..
+    } = &mut c.algo
+    {
+        *actor_lr = 1e30;
+        *critic_lr = 1e30;
+    }
     let run = dir.path().join("run");
     let err = train(&c, &run, &RunOptions::default()).expect_err("training must stop");
     let message = err.to_string();
@@ -250,8 +256,18 @@ fn non_finite_loss_stops_training_and_keeps_the_last_good_checkpoint() {
         "{message}"
     );
     assert!(message.contains("epoch 1"), "{message}");
-    let kept = checkpoint::load(&run.join("latest.safetensors")).unwrap();
-    assert_eq!(kept.meta.epoch, 0);
+    // The kept checkpoint is epoch 0's; loading it refuses the out-of-range rates its config
+    // holds, so its metadata is read directly.
+    let latest = run.join("latest.safetensors");
+    let bytes = std::fs::read(&latest).unwrap();
+    let (_, header) = safetensors::SafeTensors::read_metadata(&bytes).unwrap();
+    let meta: serde_json::Value =
+        serde_json::from_str(&header.metadata().as_ref().unwrap()["herd"]).unwrap();
+    assert_eq!(meta["epoch"], 0, "{meta}");
+    let refused = checkpoint::load(&latest)
+        .err()
+        .expect("out-of-range rates refused");
+    assert!(refused.to_string().contains("[algo] actor_lr"), "{refused}");
 }
 
 /// Writes `n` random-action Pendulum episodes as a demo file for `task`.

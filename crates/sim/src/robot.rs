@@ -121,7 +121,10 @@ pub(crate) fn read_urdf(path: &Path, config: &RobotConfig) -> Result<urdf_rs::Ro
                 path: path.to_path_buf(),
                 joint: name.clone(),
                 expected: "a prismatic finger joint".into(),
-                found: format!("{:?}", joint.joint_type),
+                found: format!(
+                    "a {} joint",
+                    format!("{:?}", joint.joint_type).to_lowercase()
+                ),
             });
         }
     }
@@ -561,7 +564,10 @@ pub(crate) fn insert_robot(
                 joint: joint.name.clone(),
                 expected: "a fixed joint between the tip link and its nearest link with a body"
                     .into(),
-                found: format!("{:?}", joint.joint_type),
+                found: format!(
+                    "a {} joint",
+                    format!("{:?}", joint.joint_type).to_lowercase()
+                ),
             });
         }
         offset = urdf_pose(&joint.origin) * offset;
