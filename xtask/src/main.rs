@@ -8,13 +8,16 @@
 //!
 //! It may depend on any herd crate; nothing depends on it. It is the only crate that uses
 //! `anyhow` and `clap`. Ctrl-C or SIGTERM stops `train` after its current cycle with its state
-//! saved (exit 130, the resume command printed); a second one exits at once. Limitations: one
-//! process; other commands stop at once on Ctrl-C (their files are written atomically).
+//! saved (exit 130, the resume command printed); a second one exits at once. Commands that
+//! write refuse an existing target unless `--overwrite` and never write over their input; a
+//! closed standard output ends the process quietly (SIGPIPE). Limitations: one process; other
+//! commands stop at once on Ctrl-C (their files are written atomically).
 
 mod bench;
 mod eval;
 mod gen_demos;
 mod inspect;
+mod output;
 mod report;
 mod signals;
 mod train;
@@ -55,10 +58,23 @@ enum Command {
 }
 
 fn main() {
+    restore_sigpipe();
     let stop = signals::install();
     if let Err(e) = run(Cli::parse(), stop) {
         eprintln!("error: {e:#}");
         std::process::exit(1);
+    }
+}
+
+/// Rust ignores SIGPIPE, so printing into a closed pipe (`cargo xtask inspect F | true`)
+/// would panic; with the default action restored the process ends quietly on it, as a Unix
+/// tool does (POSIX.1-2017, `signal.h`: the default action of SIGPIPE terminates the process).
+fn restore_sigpipe() {
+    #[cfg(unix)]
+    // SAFETY: called first in `main`, before any other thread exists; `signal` with `SIG_DFL`
+    // installs no handler code and touches no Rust state.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
 }
 
