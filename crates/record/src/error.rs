@@ -109,10 +109,11 @@ pub enum RecordError {
         key: String,
         detail: String,
     },
-    /// An `.npz` array holds pickled Python objects, which this reader refuses.
+    /// An `.npz` array holds pickled Python objects where the numeric layout needs numbers.
     #[error(
-        "{path}: npz array `{key}` is a pickled object array (dtype 'O'); only numeric arrays are read: \
-         stack the per-step dicts into numeric arrays first (see docs/demo-format.md, section npz)"
+        "{path}: npz array `{key}` is a pickled object array (dtype 'O') where the numeric layout \
+         needs numbers; pickled arrays are read only in the reference layout (`acs`, `obs`, `info`; \
+         see docs/demo-format.md, section npz)"
     )]
     PickledArray { path: PathBuf, key: String },
 }

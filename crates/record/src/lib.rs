@@ -16,7 +16,9 @@
 //!   or salvages the intact episodes and lists the rest as [`SkipReason`]s.
 //! * [`SceneFrame`], [`SceneEntity`], [`Shape`], [`Pose`] — the plain scene data the
 //!   simulator hands over; mapped onto Foxglove's `foxglove.SceneUpdate` JSON schema.
-//! * [`import_npz`] / [`export_npz`] — the numeric subset of the reference `.npz` demo format.
+//! * [`import_npz`] / [`export_npz`] — the reference `.npz` demo format: its numeric layout,
+//!   and its own pickled layout (lists of per-step dicts) through [`pickle`], a restricted
+//!   unpickler that never executes anything and admits only numpy arrays and plain values.
 //! * [`inspect`] → [`Summary`] (with `Display`) for `cargo xtask inspect`; [`bench::run`] for
 //!   `cargo xtask bench`.
 //!
@@ -25,7 +27,8 @@
 //!
 //! Limitations: files are read whole into memory (fine for demo files of a few hundred MB
 //! at most); numbers travel as JSON, so files are larger than a binary encoding would make
-//! them (zstd takes most of that back); pickled `.npz` object arrays are refused; the scene
+//! them (zstd takes most of that back); `.npz` pickles naming any class but numpy's arrays,
+//! dtypes and scalars are refused; the scene
 //! mapping covers cubes, spheres and cylinders.
 
 pub mod bench;
@@ -34,6 +37,7 @@ mod inspect;
 mod messages;
 mod meta;
 mod npz;
+pub mod pickle;
 mod reader;
 mod scene;
 mod writer;
@@ -42,7 +46,7 @@ pub use error::{RecordError, SkipReason};
 pub use inspect::{Summary, inspect};
 pub use messages::{EPISODE_TOPIC, SCENE_TOPIC, STEP_TOPIC};
 pub use meta::{DemoMeta, EpisodeKind, FORMAT_VERSION, META_RECORD, sha256_file};
-pub use npz::{export_npz, import_npz};
+pub use npz::{INFLATION_SLACK, MAX_INFLATION, export_npz, import_npz, import_npz_bytes};
 pub use reader::{DemoFile, Expect, ReadMode, read_demo_bytes, read_demo_file};
 pub use scene::{Pose, SCENE_SCHEMA_NAME, SceneEntity, SceneFrame, Shape};
 pub use writer::{DemoWriter, EPISODE_GAP_NS, WriteReport, WriteSettings};

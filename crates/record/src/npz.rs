@@ -1,6 +1,7 @@
-//! Import and export of the numeric subset of the reference `.npz` demo format.
+//! Import and export of the reference `.npz` demo format.
 //!
-//! Arrays read (shapes with `E` episodes of `T` steps; all episodes in one file share `T`):
+//! Two layouts are read. The **numeric** one (shapes with `E` episodes of `T` steps; all
+//! episodes in one file share `T`):
 //!
 //! | key (alias) | shape | dtype | meaning |
 //! |---|---|---|---|
@@ -13,13 +14,28 @@
 //! | `terminated` (optional) | `[E, T]` | bool, int or float | default all false |
 //! | `truncated` (optional) | `[E]` | bool, int or float | default all true (time limit) |
 //!
-//! Export writes all eight keys under their first names, as float32 / bool, uncompressed,
-//! with a fixed 1980-01-01 timestamp so the same episodes give the same bytes. Pickled object
-//! arrays (dtype `O`, what `np.savez` makes of lists of dicts) are refused with
-//! [`RecordError::PickledArray`].
+//! The **reference** one, what the reference's data-generation script writes with
+//! `np.savez(file, acs=actions, obs=observations, info=infos)`: `obs[e][t]` is a dict with
+//! `observation`, `achieved_goal` and `desired_goal` (`T_e + 1` per episode), `info[e][t]` a
+//! dict with `is_success` (`T_e` per episode), `acs[e][t]` an action; `obs` and `info` are
+//! pickled object arrays (of shape `[E, T+1]` / `[E, T]`, or `[E]` of lists when numpy could
+//! not stack them), `acs` numeric or an object array of lists. Episodes may differ in
+//! length. The pickles are read by the restricted reader of [`crate::pickle`], which never
+//! executes them and refuses every class but numpy's arrays, dtypes and scalars.
+//!
+//! Bounds on hostile archives: an entry is read through a limit, so a small archive whose
+//! entry inflates enormously (a zip bomb) is refused after [`MAX_INFLATION`] times the
+//! archive's size (plus [`INFLATION_SLACK`]) of decompressed bytes, summed over all entries
+//! read, whatever sizes the zip headers claim. An array's data must be exactly as long as its
+//! header's shape says (no trailing bytes), and that is checked before anything is allocated
+//! for it.
+//!
+//! Export writes the numeric layout's eight keys under their first names, as float32 / bool,
+//! uncompressed, with a fixed 1980-01-01 timestamp so the same episodes give the same bytes.
 
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
+use std::rc::Rc;
 
 use herd_core::Episode;
 use npyz::zip::write::FileOptions;
@@ -27,6 +43,7 @@ use npyz::zip::{CompressionMethod, DateTime, ZipArchive, ZipWriter};
 use npyz::{DType, NpyFile, Order, TypeChar, WriterBuilder};
 
 use crate::RecordError;
+use crate::pickle::{self, ArrayData, Dtype, ElementKind, Value};
 
 /// One numeric array, converted to `f64` (exact for every integer and float type up to
 /// 32 bits, and for `f64` itself).
@@ -50,13 +67,22 @@ fn array_error(path: &Path, key: &str, detail: impl ToString) -> RecordError {
     }
 }
 
-/// The header dictionary text of a `.npy` entry, if it parses that far.
-fn header_text(bytes: &[u8]) -> Option<String> {
+/// An archive entry may inflate to at most this many times the archive's size on disk
+/// (summed over every entry read), plus [`INFLATION_SLACK`]. Demo arrays compress 2-10x
+/// with deflate; only a crafted entry (a zip bomb) comes near this.
+pub const MAX_INFLATION: u64 = 32;
+/// Decompressed bytes allowed on top of [`MAX_INFLATION`] times the archive size, so that
+/// tiny archives of constant arrays still read.
+pub const INFLATION_SLACK: u64 = 1 << 20;
+
+/// The header dictionary text of a `.npy` entry and the offset of its data, if it parses
+/// that far.
+fn header_text(bytes: &[u8]) -> Option<(String, usize)> {
     if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
         return None;
     }
     let (length, start) = if bytes[6] == 1 {
-        (u16::from_le_bytes([bytes[8], bytes[9]]) as usize, 10)
+        (u16::from_le_bytes([bytes[8], bytes[9]]) as usize, 10usize)
     } else {
         if bytes.len() < 12 {
             return None;
@@ -66,21 +92,30 @@ fn header_text(bytes: &[u8]) -> Option<String> {
             12,
         )
     };
+    let end = start.checked_add(length)?;
     bytes
-        .get(start..start + length)
-        .map(|text| String::from_utf8_lossy(text).into_owned())
+        .get(start..end)
+        .map(|text| (String::from_utf8_lossy(text).into_owned(), end))
 }
 
 fn is_object_dtype(header: &str) -> bool {
     header.contains("'|O'") || header.contains("'O'") || header.contains("\"|O\"")
 }
 
-fn decode(path: &Path, key: &str, bytes: &[u8]) -> Result<Array, RecordError> {
-    if header_text(bytes).is_some_and(|h| is_object_dtype(&h)) {
-        return Err(RecordError::PickledArray {
-            path: path.to_path_buf(),
-            key: key.to_string(),
-        });
+/// A decoded entry: numbers, or the value of a pickled object array.
+enum Decoded {
+    Numeric(Array),
+    Pickled(Value),
+}
+
+fn decode(path: &Path, key: &str, bytes: &[u8]) -> Result<Decoded, RecordError> {
+    let Some((header, data_start)) = header_text(bytes) else {
+        return Err(array_error(path, key, "not a .npy array (no NUMPY header)"));
+    };
+    if is_object_dtype(&header) {
+        let value =
+            pickle::unpickle(&bytes[data_start..]).map_err(|e| array_error(path, key, e))?;
+        return Ok(Decoded::Pickled(value));
     }
     let file = NpyFile::new(bytes).map_err(|e| array_error(path, key, e))?;
     if file.order() == Order::Fortran && file.shape().len() > 1 {
@@ -90,7 +125,10 @@ fn decode(path: &Path, key: &str, bytes: &[u8]) -> Result<Array, RecordError> {
             "Fortran-ordered arrays are not read; save with C order",
         ));
     }
-    let shape: Vec<usize> = file.shape().iter().map(|&d| d as usize).collect();
+    let mut shape = Vec::with_capacity(file.shape().len());
+    for &d in file.shape() {
+        shape.push(usize::try_from(d).map_err(|_| array_error(path, key, "shape overflows"))?);
+    }
     let DType::Plain(type_str) = file.dtype() else {
         return Err(array_error(
             path,
@@ -98,7 +136,29 @@ fn decode(path: &Path, key: &str, bytes: &[u8]) -> Result<Array, RecordError> {
             "structured or nested dtype; expected a plain numeric array",
         ));
     };
-    let size = type_str.size_field();
+    let size = usize::try_from(type_str.size_field())
+        .map_err(|_| array_error(path, key, "element size overflows"))?;
+    // The data must be exactly what the header's shape says: checked before `into_vec`
+    // allocates by the shape, and no trailing bytes.
+    let expected = shape
+        .iter()
+        .try_fold(size, |acc, &d| acc.checked_mul(d))
+        .ok_or_else(|| array_error(path, key, format!("shape {shape:?} overflows")))?;
+    let found = bytes.len() - data_start;
+    if found != expected {
+        return Err(array_error(
+            path,
+            key,
+            format!(
+                "shape {shape:?} of {size}-byte elements needs {expected} data bytes, the entry holds {found}{}",
+                if found > expected {
+                    " (trailing bytes)"
+                } else {
+                    " (truncated)"
+                }
+            ),
+        ));
+    }
     let read_error = |e: std::io::Error| array_error(path, key, e);
     let values: Vec<f64> = match (type_str.type_char(), size) {
         (TypeChar::Float, 4) => file
@@ -170,48 +230,82 @@ fn decode(path: &Path, key: &str, bytes: &[u8]) -> Result<Array, RecordError> {
             ));
         }
     };
-    Ok(Array { shape, values })
+    Ok(Decoded::Numeric(Array { shape, values }))
 }
 
-struct Archive<'a> {
+struct Archive<'a, R: Read + std::io::Seek> {
     path: &'a Path,
-    zip: ZipArchive<std::io::BufReader<std::fs::File>>,
+    zip: ZipArchive<R>,
+    /// Decompressed bytes still allowed (see [`MAX_INFLATION`]).
+    budget: u64,
 }
 
-impl Archive<'_> {
+impl<R: Read + std::io::Seek> Archive<'_, R> {
     /// The first of `keys` present in the archive, decoded.
-    fn get(&mut self, keys: &[&str]) -> Result<Option<(String, Array)>, RecordError> {
+    fn get_any(&mut self, keys: &[&str]) -> Result<Option<(String, Decoded)>, RecordError> {
         for key in keys {
             let entry = match self.zip.by_name(&format!("{key}.npy")) {
                 Ok(entry) => Some(entry),
                 Err(npyz::zip::result::ZipError::FileNotFound) => None,
                 Err(e) => return Err(array_error(self.path, key, e)),
             };
-            if let Some(mut entry) = entry {
+            if let Some(entry) = entry {
+                let limit = self.budget;
                 let mut bytes = Vec::new();
                 entry
+                    .take(limit.saturating_add(1))
                     .read_to_end(&mut bytes)
                     .map_err(|e| array_error(self.path, key, e))?;
-                return Ok(Some((key.to_string(), decode(self.path, key, &bytes)?)));
+                if bytes.len() as u64 > limit {
+                    return Err(array_error(
+                        self.path,
+                        key,
+                        format!(
+                            "inflates to more than {limit} bytes: refused (an archive's entries may \
+                             inflate to at most {MAX_INFLATION} times its size plus {INFLATION_SLACK} bytes)"
+                        ),
+                    ));
+                }
+                self.budget -= bytes.len() as u64;
+                let decoded = decode(self.path, key, &bytes)?;
+                return Ok(Some((key.to_string(), decoded)));
             }
         }
         Ok(None)
     }
 
+    /// The first of `keys` present, which must be a numeric array.
+    fn get(&mut self, keys: &[&str]) -> Result<Option<(String, Array)>, RecordError> {
+        match self.get_any(keys)? {
+            None => Ok(None),
+            Some((key, Decoded::Numeric(array))) => Ok(Some((key, array))),
+            Some((key, Decoded::Pickled(_))) => Err(RecordError::PickledArray {
+                path: self.path.to_path_buf(),
+                key,
+            }),
+        }
+    }
+
+    fn missing(&self, keys: &[&str]) -> RecordError {
+        array_error(
+            self.path,
+            keys[0],
+            format!(
+                "missing (looked for {})",
+                keys.iter()
+                    .map(|k| format!("`{k}`"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        )
+    }
+
     fn require(&mut self, keys: &[&str]) -> Result<(String, Array), RecordError> {
-        self.get(keys)?.ok_or_else(|| {
-            array_error(
-                self.path,
-                keys[0],
-                format!(
-                    "missing (looked for {})",
-                    keys.iter()
-                        .map(|k| format!("`{k}`"))
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ),
-            )
-        })
+        self.get(keys)?.ok_or_else(|| self.missing(keys))
+    }
+
+    fn require_any(&mut self, keys: &[&str]) -> Result<(String, Decoded), RecordError> {
+        self.get_any(keys)?.ok_or_else(|| self.missing(keys))
     }
 }
 
@@ -246,24 +340,35 @@ fn check_rank(path: &Path, key: &str, array: &Array, rank: usize) -> Result<(), 
     Ok(())
 }
 
-/// Reads episodes from an `.npz` file holding the numeric arrays listed in the module
-/// documentation. The episodes have `is_demo = true`.
+/// Reads episodes from an `.npz` file in either layout of the module documentation. The
+/// episodes have `is_demo = true`.
 pub fn import_npz(path: &Path) -> Result<Vec<Episode>, RecordError> {
-    let file = std::fs::File::open(path).map_err(|source| RecordError::Io {
+    let bytes = std::fs::read(path).map_err(|source| RecordError::Io {
         path: path.to_path_buf(),
-        action: "open",
+        action: "read",
         source,
     })?;
-    let zip = ZipArchive::new(std::io::BufReader::new(file)).map_err(|e| npz_error(path, e))?;
-    let mut archive = Archive { path, zip };
+    import_npz_bytes(path, &bytes)
+}
 
+/// [`import_npz`] on bytes already in memory; `path` only names them in errors.
+pub fn import_npz_bytes(path: &Path, bytes: &[u8]) -> Result<Vec<Episode>, RecordError> {
+    let zip = ZipArchive::new(std::io::Cursor::new(bytes)).map_err(|e| npz_error(path, e))?;
+    let budget = (bytes.len() as u64)
+        .saturating_mul(MAX_INFLATION)
+        .saturating_add(INFLATION_SLACK);
+    let mut archive = Archive { path, zip, budget };
+
+    let (observations_key, observations) = match archive.require_any(&["obs"])? {
+        (_, Decoded::Pickled(obs)) => return import_reference(&mut archive, &obs),
+        (key, Decoded::Numeric(array)) => (key, array),
+    };
     let (actions_key, actions) = archive.require(&["acs"])?;
     check_rank(path, &actions_key, &actions, 3)?;
     let (n_episodes, length, action_dim) = (actions.shape[0], actions.shape[1], actions.shape[2]);
     if length == 0 {
         return Err(array_error(path, &actions_key, "episodes have 0 steps"));
     }
-    let (observations_key, observations) = archive.require(&["obs"])?;
     check_rank(path, &observations_key, &observations, 3)?;
     let observation_dim = observations.shape[2];
     check_shape(
@@ -363,6 +468,277 @@ pub fn import_npz(path: &Path) -> Result<Vec<Episode>, RecordError> {
                 episode: e as u64,
                 detail: err.to_string(),
             })?;
+        episodes.push(episode);
+    }
+    Ok(episodes)
+}
+
+/// The items along the first axis of a list, a tuple or an array (sub-arrays for an array
+/// of rank 2 or more, elements for rank 1).
+fn items(value: &Value) -> Option<Vec<Value>> {
+    match value {
+        Value::List(items) | Value::Tuple(items) => Some(items.clone()),
+        Value::Array(array) => {
+            let (&first, rest) = array.shape.split_first()?;
+            let width: usize = rest.iter().product();
+            if rest.is_empty() {
+                return Some(match &array.data {
+                    ArrayData::Numeric(values) => values.iter().map(|&v| Value::Float(v)).collect(),
+                    ArrayData::Object(values) => values.clone(),
+                });
+            }
+            let sub = |data: ArrayData| {
+                Value::Array(Rc::new(pickle::Array {
+                    shape: rest.to_vec(),
+                    dtype: array.dtype,
+                    data,
+                }))
+            };
+            Some(match &array.data {
+                ArrayData::Numeric(values) if width > 0 => values
+                    .chunks_exact(width)
+                    .map(|c| sub(ArrayData::Numeric(c.to_vec())))
+                    .collect(),
+                ArrayData::Object(values) if width > 0 => values
+                    .chunks_exact(width)
+                    .map(|c| sub(ArrayData::Object(c.to_vec())))
+                    .collect(),
+                ArrayData::Numeric(_) => (0..first)
+                    .map(|_| sub(ArrayData::Numeric(Vec::new())))
+                    .collect(),
+                ArrayData::Object(_) => (0..first)
+                    .map(|_| sub(ArrayData::Object(Vec::new())))
+                    .collect(),
+            })
+        }
+        _ => None,
+    }
+}
+
+/// A vector of numbers: a 1-D numeric array, or a list / tuple / 1-D object array of numbers.
+fn vector(value: &Value) -> Option<Vec<f64>> {
+    match value {
+        Value::Array(array) if array.shape.len() == 1 => match &array.data {
+            ArrayData::Numeric(values) => Some(values.clone()),
+            ArrayData::Object(values) => values.iter().map(Value::as_f64).collect(),
+        },
+        Value::List(values) | Value::Tuple(values) => values.iter().map(Value::as_f64).collect(),
+        _ => None,
+    }
+}
+
+/// Reads the reference layout: `obs` (already unpickled), `acs` and `info`.
+fn import_reference<R: Read + std::io::Seek>(
+    archive: &mut Archive<'_, R>,
+    obs: &Value,
+) -> Result<Vec<Episode>, RecordError> {
+    let path = archive.path;
+    let (_, acs) = archive.require_any(&["acs"])?;
+    let acs = match acs {
+        Decoded::Pickled(value) => value,
+        Decoded::Numeric(array) => Value::Array(Rc::new(pickle::Array {
+            shape: array.shape,
+            dtype: Dtype {
+                kind: ElementKind::Float,
+                size: 8,
+                big_endian: false,
+            },
+            data: ArrayData::Numeric(array.values),
+        })),
+    };
+    let info = match archive.require_any(&["info"])? {
+        (_, Decoded::Pickled(value)) => value,
+        (key, Decoded::Numeric(_)) => {
+            return Err(array_error(
+                path,
+                &key,
+                "a numeric array; the reference layout stores a dict per step here",
+            ));
+        }
+    };
+    let err = |key: &str, detail: String| array_error(path, key, detail);
+    let episodes_of = |key: &str, value: &Value| {
+        items(value).ok_or_else(|| {
+            err(
+                key,
+                format!("a {}, expected one entry per episode", value.type_name()),
+            )
+        })
+    };
+    let obs_episodes = episodes_of("obs", obs)?;
+    let acs_episodes = episodes_of("acs", &acs)?;
+    let info_episodes = episodes_of("info", &info)?;
+    let n = obs_episodes.len();
+    if acs_episodes.len() != n || info_episodes.len() != n {
+        return Err(err(
+            "acs",
+            format!(
+                "{} episodes of actions and {} of infos for {n} episodes of observations",
+                acs_episodes.len(),
+                info_episodes.len()
+            ),
+        ));
+    }
+    let mut episodes = Vec::with_capacity(n);
+    for e in 0..n {
+        let steps = |key: &str, value: &Value| {
+            items(value).ok_or_else(|| {
+                err(
+                    key,
+                    format!(
+                        "episode {e}: a {}, expected a list of steps",
+                        value.type_name()
+                    ),
+                )
+            })
+        };
+        let obs_steps = steps("obs", &obs_episodes[e])?;
+        let acs_steps = steps("acs", &acs_episodes[e])?;
+        let info_steps = steps("info", &info_episodes[e])?;
+        let length = acs_steps.len();
+        if length == 0 {
+            return Err(err("acs", format!("episode {e} has 0 steps")));
+        }
+        if obs_steps.len() != length + 1 || info_steps.len() != length {
+            return Err(err(
+                "obs",
+                format!(
+                    "episode {e}: {length} actions need {} observations and {length} infos, found {} and {}",
+                    length + 1,
+                    obs_steps.len(),
+                    info_steps.len()
+                ),
+            ));
+        }
+        let mut observations = Vec::new();
+        let mut achieved_goals = Vec::new();
+        let mut desired_goals = Vec::new();
+        let mut dims: Option<(usize, usize)> = None;
+        for (t, step) in obs_steps.iter().enumerate() {
+            let field = |name: &str| -> Result<Vec<f64>, RecordError> {
+                let value = step.get(name).ok_or_else(|| {
+                    err(
+                        "obs",
+                        format!(
+                            "episode {e} step {t}: a {} without a `{name}` key",
+                            step.type_name()
+                        ),
+                    )
+                })?;
+                vector(value).ok_or_else(|| {
+                    err(
+                        "obs",
+                        format!(
+                            "episode {e} step {t} `{name}`: a {}, expected a vector of numbers",
+                            value.type_name()
+                        ),
+                    )
+                })
+            };
+            let (o, ag, dg) = (
+                field("observation")?,
+                field("achieved_goal")?,
+                field("desired_goal")?,
+            );
+            let (obs_dim, goal_dim) = *dims.get_or_insert((o.len(), ag.len()));
+            if o.len() != obs_dim || ag.len() != goal_dim || dg.len() != goal_dim {
+                return Err(err(
+                    "obs",
+                    format!(
+                        "episode {e} step {t}: observation / achieved_goal / desired_goal of {} / {} / {} values, \
+                         step 0 has {obs_dim} / {goal_dim} / {goal_dim}",
+                        o.len(),
+                        ag.len(),
+                        dg.len()
+                    ),
+                ));
+            }
+            observations.extend(o.iter().map(|&v| v as f32));
+            achieved_goals.extend(ag.iter().map(|&v| v as f32));
+            if t < length {
+                desired_goals.extend(dg.iter().map(|&v| v as f32));
+            }
+        }
+        let (observation_dim, goal_dim) = dims.unwrap_or((0, 0));
+        let mut actions = Vec::new();
+        let mut action_dim = None;
+        for (t, step) in acs_steps.iter().enumerate() {
+            let a = vector(step).ok_or_else(|| {
+                err(
+                    "acs",
+                    format!(
+                        "episode {e} step {t}: a {}, expected a vector of numbers",
+                        step.type_name()
+                    ),
+                )
+            })?;
+            let dim = *action_dim.get_or_insert(a.len());
+            if a.len() != dim {
+                return Err(err(
+                    "acs",
+                    format!("episode {e} step {t}: {} values, step 0 has {dim}", a.len()),
+                ));
+            }
+            actions.extend(a.iter().map(|&v| v as f32));
+        }
+        let mut is_success = Vec::with_capacity(length);
+        for (t, step) in info_steps.iter().enumerate() {
+            let success = step
+                .get("is_success")
+                .and_then(Value::as_f64)
+                .ok_or_else(|| {
+                    err(
+                        "info",
+                        format!(
+                            "episode {e} step {t}: a {} without a numeric `is_success`",
+                            step.type_name()
+                        ),
+                    )
+                })?;
+            is_success.push(success != 0.0);
+        }
+        let episode = Episode {
+            observation_dim,
+            goal_dim,
+            action_dim: action_dim.unwrap_or(0),
+            observations,
+            achieved_goals,
+            desired_goals,
+            actions,
+            rewards: is_success
+                .iter()
+                .map(|&s| if s { 0.0 } else { -1.0 })
+                .collect(),
+            terminated: vec![false; length],
+            is_success,
+            truncated: true,
+            is_demo: true,
+        };
+        episode
+            .validate()
+            .map_err(|error| RecordError::InvalidEpisode {
+                path: path.to_path_buf(),
+                episode: e as u64,
+                detail: error.to_string(),
+            })?;
+        if let Some(first) = episodes.first() {
+            let first: &Episode = first;
+            let found = (
+                episode.observation_dim,
+                episode.goal_dim,
+                episode.action_dim,
+            );
+            let expected = (first.observation_dim, first.goal_dim, first.action_dim);
+            if found != expected {
+                return Err(RecordError::InvalidEpisode {
+                    path: path.to_path_buf(),
+                    episode: e as u64,
+                    detail: format!(
+                        "(observation_dim, goal_dim, action_dim) = {found:?}, episode 0 has {expected:?}"
+                    ),
+                });
+            }
+        }
         episodes.push(episode);
     }
     Ok(episodes)

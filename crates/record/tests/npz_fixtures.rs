@@ -1,5 +1,6 @@
-//! `.npz` files made by numpy (tests/data/make_fixtures.py): the stacked numeric layout is
-//! read, the reference's pickled layout is refused clearly.
+//! `.npz` files made by numpy (tests/data/make_fixtures.py, tests/data/make_reference_npz.py):
+//! the stacked numeric layout and the reference's pickled layout read to the same episodes;
+//! a pickle naming any other global is refused clearly.
 
 use std::path::PathBuf;
 
@@ -61,18 +62,59 @@ fn numpy_stacked_float64_arrays_import() {
 }
 
 #[test]
-fn reference_pickled_object_arrays_are_refused_with_the_key() {
-    let path = fixture("reference_pickled.npz");
-    let err = import_npz(&path).unwrap_err();
-    match &err {
-        RecordError::PickledArray { key, .. } => assert_eq!(key, "obs"),
-        other => panic!("expected PickledArray, got {other}"),
+fn reference_lists_of_dicts_in_an_object_array_of_episodes_import() {
+    // make_fixtures.py: `obs` and `info` are object arrays of shape [E] holding lists of
+    // dicts; the values are the stacked file's.
+    let reference = import_npz(&fixture("reference_pickled.npz")).unwrap();
+    let stacked = import_npz(&fixture("stacked_f64.npz")).unwrap();
+    assert_eq!(reference, stacked);
+}
+
+#[test]
+fn the_reference_layout_imports_with_the_values_of_its_numeric_twin() {
+    // make_reference_npz.py writes the reference's own layout and the same values stacked.
+    let twin = import_npz(&fixture("reference_pick_place_numeric.npz")).unwrap();
+    assert_eq!(twin.len(), 3);
+    assert_eq!(
+        (
+            twin[0].len(),
+            twin[0].observation_dim,
+            twin[0].goal_dim,
+            twin[0].action_dim
+        ),
+        (50, 25, 3, 4)
+    );
+    assert!(twin.iter().any(|e| e.is_success.iter().any(|&s| s)));
+    for name in [
+        "reference_pick_place.npz",
+        "reference_pick_place_protocol2.npz",
+    ] {
+        let episodes = import_npz(&fixture(name)).unwrap();
+        assert_eq!(episodes, twin, "{name}");
     }
+}
+
+#[test]
+fn a_pickle_that_calls_os_system_is_refused_naming_the_file_and_the_global() {
+    let dir = std::env::temp_dir().join(format!("herd-record-evil-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("evil.npz");
+    std::fs::copy(fixture("reference_evil.npz"), &path).unwrap();
+    let err = import_npz(&path).unwrap_err();
     let message = err.to_string();
     assert!(
-        message.contains("reference_pickled.npz") && message.contains("pickled"),
+        matches!(err, RecordError::NpzArray { ref key, .. } if key == "obs"),
         "{message}"
     );
+    assert!(
+        message.contains("evil.npz")
+            && message.contains("posix.system")
+            && message.contains("refused"),
+        "{message}"
+    );
+    // Nothing ran: the pickle's command would have written this file in the working directory.
+    assert!(!std::path::Path::new("pwned.txt").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
