@@ -13,6 +13,7 @@
 mod bench;
 mod eval;
 mod gen_demos;
+mod import_npz;
 mod inspect;
 mod report;
 mod train;
@@ -50,6 +51,8 @@ enum Command {
     Table(report::TableArgs),
     /// Speed figures (not tests).
     Bench(bench::BenchArgs),
+    /// Convert a reference `.npz` demo file (pickled per-step dicts or numeric) to MCAP.
+    ImportNpz(import_npz::ImportNpzArgs),
 }
 
 fn main() {
@@ -68,5 +71,6 @@ fn run(cli: Cli) -> Result<()> {
         Command::Plot(args) => report::plot(args),
         Command::Table(args) => report::table(args),
         Command::Bench(args) => bench::run(args.json, args.seconds),
+        Command::ImportNpz(args) => import_npz::run(args),
     }
 }

@@ -1,0 +1,74 @@
+"""Demo files as numpy: the reference .npz fixture, herd's MCAP files, refusals."""
+
+import pathlib
+import subprocess
+
+import numpy as np
+import pytest
+
+import herd
+
+ROOT = pathlib.Path(__file__).resolve().parents[3]
+DATA = ROOT / "crates" / "record" / "tests" / "data"
+
+
+def fixture_values():
+    # The fixture's own values, read with numpy's unpickler (trusted: the repository made it).
+    d = np.load(DATA / "reference_pick_place.npz", allow_pickle=True)
+    obs = np.array([[step["observation"] for step in ep] for ep in d["obs"]], dtype=np.float32)
+    ag = np.array([[step["achieved_goal"] for step in ep] for ep in d["obs"]], dtype=np.float32)
+    g = np.array([[step["desired_goal"] for step in ep[:-1]] for ep in d["obs"]], dtype=np.float32)
+    success = np.array([[info["is_success"] for info in ep] for ep in d["info"]]) != 0
+    return obs, ag, g, np.asarray(d["acs"], dtype=np.float32), success
+
+
+def test_reference_npz_imports_with_the_fixture_values():
+    demos = herd.demos.from_reference_npz(DATA / "reference_pick_place.npz", task="pick_place")
+    obs, ag, g, acs, success = fixture_values()
+    np.testing.assert_array_equal(demos["obs"], obs)
+    np.testing.assert_array_equal(demos["achieved_goal"], ag)
+    np.testing.assert_array_equal(demos["desired_goal"], g)
+    np.testing.assert_array_equal(demos["acs"], acs)
+    np.testing.assert_array_equal(demos["is_success"], success)
+    np.testing.assert_array_equal(demos["rewards"], success.astype(np.float32) - 1)
+    assert demos["meta"]["task"] == "pick_place" and demos["meta"]["observation_dim"] == 25
+    old = herd.demos.from_reference_npz(DATA / "reference_pick_place_protocol2.npz", task="pick_place")
+    np.testing.assert_array_equal(old["obs"], obs)
+
+
+def test_save_and_load_round_trip(tmp_path):
+    demos = herd.demos.from_reference_npz(DATA / "reference_pick_place.npz", task="pick_place")
+    out = tmp_path / "demos.mcap"
+    written = herd.demos.save(out, demos)
+    assert written["episodes"] == 3 and written["steps"] == 150
+    back = herd.demos.load(out)
+    for key in ("obs", "achieved_goal", "desired_goal", "acs", "rewards", "is_success", "terminated", "truncated"):
+        np.testing.assert_array_equal(back[key], demos[key])
+    with pytest.raises(herd.HerdError, match="overwrite"):
+        herd.demos.save(out, demos)
+    herd.demos.save(out, demos, overwrite=True)
+
+
+def test_command_line_import_gives_the_same_episodes(tmp_path):
+    out = tmp_path / "cli.mcap"
+    run = subprocess.run(
+        ["cargo", "run", "--quiet", "-p", "xtask", "--", "import-npz", str(DATA / "reference_pick_place.npz"),
+         "--task", "pick_place", "--out", str(out)],
+        cwd=ROOT, capture_output=True, text=True,
+    )
+    assert run.returncode == 0, run.stderr
+    cli = herd.demos.load(out)
+    obs, ag, g, acs, success = fixture_values()
+    np.testing.assert_array_equal(cli["obs"], obs)
+    np.testing.assert_array_equal(cli["acs"], acs)
+    np.testing.assert_array_equal(cli["is_success"], success)
+
+
+def test_a_pickle_naming_another_class_is_refused(tmp_path):
+    with pytest.raises(herd.HerdError, match=r"reference_evil\.npz.*posix\.system"):
+        herd.demos.from_reference_npz(DATA / "reference_evil.npz", task="pick_place")
+    assert not (tmp_path / "pwned.txt").exists() and not pathlib.Path("pwned.txt").exists()
+    with pytest.raises(herd.HerdError, match="observation_dim"):
+        herd.demos.from_reference_npz(DATA / "reference_pick_place.npz", task="reach")
+    with pytest.raises(herd.HerdError, match="missing.npz"):
+        herd.demos.load(tmp_path / "missing.npz")
