@@ -221,7 +221,7 @@ impl HerdEnv {
             .as_ref()
             .ok_or_else(|| error("this environment has no goals".into()))?;
         let g = reward.goal_dim();
-        if achieved.len() != desired.len() || achieved.len() % g != 0 {
+        if achieved.len() != desired.len() || !achieved.len().is_multiple_of(g) {
             return Err(error(format!(
                 "{} achieved and {} desired values; expected equal counts, a multiple of goal_dim {g}",
                 achieved.len(),
