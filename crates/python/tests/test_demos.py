@@ -72,3 +72,37 @@ def test_a_pickle_naming_another_class_is_refused(tmp_path):
         herd.demos.from_reference_npz(DATA / "reference_pick_place.npz", task="reach")
     with pytest.raises(herd.HerdError, match="missing.npz"):
         herd.demos.load(tmp_path / "missing.npz")
+
+
+def test_episodes_recorded_in_python_save_and_load(tmp_path):
+    import gymnasium
+
+    env = gymnasium.make("herd/BitFlip-v0", n=4)
+    keys = ("obs", "achieved_goal", "desired_goal", "acs", "rewards", "is_success", "terminated")
+    demos = {k: [] for k in keys}
+    demos["truncated"], demos["seeds"] = [], []
+    for seed in range(3):
+        obs, _ = env.reset(seed=seed)
+        ep = {k: [] for k in keys}
+        ep["obs"].append(obs["observation"])
+        ep["achieved_goal"].append(obs["achieved_goal"])
+        done = False
+        while not done:
+            flip = int(np.argmax(obs["observation"] != obs["desired_goal"]))
+            ep["desired_goal"].append(obs["desired_goal"])
+            obs, reward, terminated, truncated, info = env.step(flip)
+            done = terminated or truncated
+            for k, v in (("obs", obs["observation"]), ("achieved_goal", obs["achieved_goal"]), ("acs", [flip]),
+                         ("rewards", reward), ("is_success", info["is_success"] > 0), ("terminated", terminated)):
+                ep[k].append(v)
+        for k in keys:
+            demos[k].append(np.array(ep[k]))
+        demos["truncated"].append(truncated)
+        demos["seeds"].append(seed)
+    out = tmp_path / "flip.mcap"
+    herd.demos.save(out, demos, task="bit_flip")
+    back = herd.demos.load(out)
+    assert back["meta"]["task"] == "bit_flip" and back["seeds"] == [0, 1, 2]
+    for k in keys:
+        for a, b in zip(back[k], demos[k]):
+            np.testing.assert_array_equal(a, np.asarray(b, dtype=a.dtype))

@@ -93,7 +93,7 @@ def save(
         n_blocks = int(meta["generator"]["n_blocks"])
     n = None
     if task == "bit_flip":
-        n = int(np.asarray(demos["acs"][0]).shape[-1] and np.asarray(demos["obs"][0]).shape[-1])
+        n = int(np.asarray(demos["obs"][0]).shape[-1])  # the number of bits
     episodes, steps, size = _herd.save_demos(
         os.fspath(path), task, _episodes(demos), n_blocks=n_blocks, n=n, overwrite=overwrite
     )
