@@ -4,10 +4,11 @@ FetchReach recipe with only the environment id changed to herd/Reach-v0.
 The model is SB3's documented HER set-up (`HerReplayBuffer` with `n_sampled_goal=4`,
 `goal_selection_strategy="future"`, `MultiInputPolicy`) with the RL Zoo's FetchReach
 hyperparameters (gamma 0.95, learning rate 1e-3, batch 256, buffer 1e6, 1,000 random steps,
-Gaussian action noise 0.1, 20,000 steps). Prints the evaluation success rate over 100
-deterministic episodes every 2,000 steps. Outside CI (needs torch and SB3).
+Gaussian action noise 0.1, networks of 64 x 64, 20,000 steps). Prints the success rate of
+20 deterministic episodes every `--every` steps and of 100 at the end. Outside CI (needs
+torch and SB3); torch runs on one thread.
 
-Usage: python sb3_her_ddpg_reach.py [--steps 20000] [--seed 0]
+Usage: python sb3_her_ddpg_reach.py [--steps 20000] [--every 1000] [--seed 0]
 """
 import argparse
 import time
@@ -45,7 +46,7 @@ class Evaluate(BaseCallback):
 
     def _on_step(self):
         if self.num_timesteps % self.every == 0:
-            rate = success_rate(self.model)
+            rate = success_rate(self.model, episodes=20)
             print(f"steps {self.num_timesteps}: success {rate:.2f} ({time.time() - self.start:.0f} s)", flush=True)
         return True
 
@@ -53,6 +54,7 @@ class Evaluate(BaseCallback):
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--steps", type=int, default=20_000)
+    parser.add_argument("--every", type=int, default=1000)
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
     torch.set_num_threads(1)
@@ -69,11 +71,12 @@ def main():
         batch_size=256,
         gamma=0.95,
         learning_rate=1e-3,
+        policy_kwargs=dict(net_arch=[64, 64]),
         seed=args.seed,
         verbose=0,
     )
     start = time.time()
-    model.learn(args.steps, callback=Evaluate(2000, start))
+    model.learn(args.steps, callback=Evaluate(args.every, start))
     print(f"final: success {success_rate(model):.2f} over 100 episodes after {args.steps} steps, {time.time() - start:.0f} s")
 
 
