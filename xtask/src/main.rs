@@ -16,6 +16,7 @@
 mod bench;
 mod eval;
 mod gen_demos;
+mod import_npz;
 mod inspect;
 mod output;
 mod report;
@@ -55,6 +56,8 @@ enum Command {
     Table(report::TableArgs),
     /// Speed figures (not tests).
     Bench(bench::BenchArgs),
+    /// Convert a reference `.npz` demo file (pickled per-step dicts or numeric) to MCAP.
+    ImportNpz(import_npz::ImportNpzArgs),
 }
 
 fn main() {
@@ -87,5 +90,6 @@ fn run(cli: Cli, stop: std::sync::Arc<std::sync::atomic::AtomicBool>) -> Result<
         Command::Plot(args) => report::plot(args),
         Command::Table(args) => report::table(args),
         Command::Bench(args) => bench::run(args.json, args.seconds),
+        Command::ImportNpz(args) => import_npz::run(args),
     }
 }
