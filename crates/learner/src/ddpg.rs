@@ -19,13 +19,15 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
-use crate::mlp::InputGrad;
+use crate::mlp::{InputGrad, RowSplit};
 use crate::sync::{GradientSync, LocalSync};
 use crate::tensors::{self, TensorMap};
 use crate::{Adam, LearnerError, Mlp, MlpCache, Normalizer, OutputActivation};
 
 /// Input normalisation settings (reference values in brackets).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct NormSettings {
     /// Std floor [0.01].
     pub norm_eps: f32,
@@ -50,6 +52,8 @@ impl Default for NormSettings {
 
 /// TD3 (Fujimoto et al.): twin critics, target policy smoothing, delayed actor updates.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct Td3Options {
     /// Std of the target smoothing noise, as a fraction of `max_u` [0.2].
     pub policy_noise: f32,
@@ -71,6 +75,8 @@ impl Default for Td3Options {
 
 /// Nair et al.'s behaviour-cloning loss on demo rows.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct BehaviourCloning {
     /// Weight of the RL actor loss [0.001].
     pub lambda1: f32,
@@ -88,6 +94,8 @@ pub struct BehaviourCloning {
 /// `a_E` to the nearby `μ(s_E)`, every update raised `Q(s_E, a_E)` by about the margin and
 /// the target with it, and `J_sup` diverged (1e6 within 4 epochs on the driving track).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct SupervisedCritic {
     /// Distance (in action units) below which the actor agrees with the demonstrator.
     pub epsilon: f32,
@@ -99,6 +107,8 @@ pub struct SupervisedCritic {
 
 /// Settings of a DDPG learner.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct DdpgConfig {
     pub observation_dim: usize,
     pub goal_dim: usize,
@@ -220,42 +230,115 @@ struct Critic {
     adam: Adam,
 }
 
-/// Preallocated buffers of the update, sized for `batch_capacity` rows.
+/// Rows per shard below which the batch is not split between threads: with fewer, the
+/// matrix products of a half batch run so far below the kernel's peak that one thread on the
+/// whole batch is as fast (measured with `cargo xtask bench`, see `docs/speed.md`).
+pub const MIN_SHARD_ROWS: usize = 64;
+
+/// Preallocated buffers of one shard of the update: a block of consecutive batch rows whose
+/// forward and backward passes one thread computes, into its own gradient buffers.
 #[derive(Debug, Clone)]
-struct Workspace {
-    /// `[norm(o), norm(g), a / max_u]`, column-major; its first columns are the actor input.
-    x_sa: Vec<f32>,
-    /// `[norm(o), norm(g), π(s) / max_u]`.
-    x_spi: Vec<f32>,
+struct Shard {
+    capacity: usize,
+    /// First batch row and number of rows of the block (set before every update).
+    row0: usize,
+    rows: usize,
+    /// `[norm(o), norm(g)]`, column-major `rows × input` (the actor input).
+    x_s: Vec<f32>,
+    /// The critics' input, two blocks stacked (column-major, column stride `2 · rows` when
+    /// stacked, `rows` otherwise): rows `0..rows` are `[s, a / max_u]`, rows `rows..2 rows`
+    /// `[s, π(s) / max_u]`, so that the first critic evaluates `Q(s, a)` (critic loss,
+    /// Q-filter) and `Q(s, π(s))` (actor loss, Q-filter) in one pass.
+    x_q: Vec<f32>,
     /// `[norm(o'), norm(g), π'(s') / max_u]`.
     x_next: Vec<f32>,
     target_q: Vec<f32>,
-    /// dL/dQ(s, a) of the critic loss.
-    d_q: Vec<f32>,
+    /// Per critic: dL/dQ over the cached rows; the first critic's second block is
     /// dL/dQ(s, π(s)) of the actor loss.
-    d_qpi: Vec<f32>,
+    d_q: Vec<Vec<f32>>,
     d_pi: Vec<f32>,
-    /// π(s), column-major (copied out of the actor cache for the critic loss).
+    /// π(s), column-major (copied out of the actor cache for the losses).
     pi: Vec<f32>,
-    /// Per critic: forward on `[s, a]` (critic loss).
-    cache_sa: Vec<MlpCache>,
+    dq_da: Vec<f32>,
+    /// Per critic: forward on `x_q` (the first critic on both blocks).
+    cache_q: Vec<MlpCache>,
     /// Per critic: target forward on `[s', π'(s')]`.
     cache_target: Vec<MlpCache>,
-    /// Per critic: gradient of the critic loss.
-    critic_grads: Vec<Vec<f32>>,
-    dq_da: Vec<f32>,
     actor_cache: MlpCache,
     actor_target_cache: MlpCache,
-    /// Critic forward on `[s, π(s)]` (actor loss).
-    critic_pi_cache: MlpCache,
-    actor_grad: Vec<f32>,
-    /// Q(s, π(s)) per row (actor loss, Q-filter).
-    q_pi: Vec<f32>,
     /// Q'(s, π(s)) per row from the first target critic (Zuo's Q_sup), and its forward cache.
     q_pi_target: Vec<f32>,
     target_pi_cache: MlpCache,
-    /// Q(s, a) per row of the first critic (Q-filter).
-    q_sa: Vec<f32>,
+    /// Per critic: gradient of the critic loss (after the update, the first shard's holds the
+    /// sum over shards).
+    critic_grads: Vec<Vec<f32>>,
+    actor_grad: Vec<f32>,
+    sums: ShardSums,
+}
+
+/// Per-shard sums of the loss terms, combined in shard order.
+#[derive(Debug, Clone, Copy, Default)]
+struct ShardSums {
+    /// Per critic: `Σ (Q − y)²` and `Σ_demo (Q_sup − Q)²`.
+    critic_sq: [f32; 2],
+    supervised_sq: [f32; 2],
+    /// `Σ Q(s, a)` of the first critic.
+    q_sa: f32,
+    actor: ActorSums,
+}
+
+impl Shard {
+    fn new(actor: &Mlp, critics: &[Critic], capacity: usize, input: usize, act: usize) -> Self {
+        let width = input + act;
+        Shard {
+            capacity,
+            row0: 0,
+            rows: 0,
+            x_s: vec![0.0; capacity * input],
+            x_q: vec![0.0; 2 * capacity * width],
+            x_next: vec![0.0; capacity * width],
+            target_q: vec![0.0; capacity],
+            d_q: (0..critics.len())
+                .map(|i| vec![0.0; if i == 0 { 2 * capacity } else { capacity }])
+                .collect(),
+            d_pi: vec![0.0; capacity * act],
+            pi: vec![0.0; capacity * act],
+            dq_da: vec![0.0; capacity * act],
+            cache_q: critics
+                .iter()
+                .enumerate()
+                .map(|(i, c)| c.net.cache(if i == 0 { 2 * capacity } else { capacity }))
+                .collect(),
+            cache_target: critics.iter().map(|c| c.target.cache(capacity)).collect(),
+            actor_cache: actor.cache(capacity),
+            actor_target_cache: actor.cache(capacity),
+            q_pi_target: vec![0.0; capacity],
+            target_pi_cache: critics[0].target.cache(capacity),
+            critic_grads: critics
+                .iter()
+                .map(|c| vec![0.0; c.net.n_params()])
+                .collect(),
+            actor_grad: vec![0.0; actor.n_params()],
+            sums: ShardSums::default(),
+        }
+    }
+}
+
+/// What every shard of one update reads.
+struct UpdateInputs<'a> {
+    config: &'a DdpgConfig,
+    actor: &'a Mlp,
+    actor_target: &'a Mlp,
+    critics: &'a [Critic],
+    obs_norm: &'a Normalizer,
+    goal_norm: &'a Normalizer,
+    batch: &'a Batch,
+    /// TD3 smoothing noise, column-major `rows × action_dim` over the whole batch.
+    noise: &'a [f32],
+    rows: usize,
+    n_demo: usize,
+    actor_due: bool,
+    supervised: Option<SupervisedCritic>,
 }
 
 /// A DDPG (or TD3) learner with its networks, optimisers, normalisers and workspace.
@@ -268,7 +351,10 @@ pub struct Ddpg {
     critics: Vec<Critic>,
     obs_norm: Normalizer,
     goal_norm: Normalizer,
-    ws: Workspace,
+    /// One shard per thread (the first sized for the whole batch).
+    shards: Vec<Shard>,
+    /// TD3 smoothing noise of the current update.
+    noise: Vec<f32>,
     act_ws: ActWorkspace,
     rng: ChaCha8Rng,
     updates: u64,
@@ -313,31 +399,13 @@ impl Ddpg {
             })
             .collect::<Vec<_>>();
         let critic_width = input + config.action_dim;
-        let ws = Workspace {
-            x_sa: vec![0.0; cap * critic_width],
-            x_spi: vec![0.0; cap * critic_width],
-            x_next: vec![0.0; cap * critic_width],
-            target_q: vec![0.0; cap],
-            d_q: vec![0.0; cap],
-            d_qpi: vec![0.0; cap],
-            d_pi: vec![0.0; cap * config.action_dim],
-            pi: vec![0.0; cap * config.action_dim],
-            cache_sa: critics.iter().map(|c| c.net.cache(cap)).collect(),
-            cache_target: critics.iter().map(|c| c.net.cache(cap)).collect(),
-            critic_grads: critics
-                .iter()
-                .map(|c| vec![0.0; c.net.n_params()])
-                .collect(),
-            dq_da: vec![0.0; cap * config.action_dim],
-            actor_cache: actor.cache(cap),
-            actor_target_cache: actor.cache(cap),
-            critic_pi_cache: critics[0].net.cache(cap),
-            actor_grad: vec![0.0; actor.n_params()],
-            q_pi: vec![0.0; cap],
-            q_pi_target: vec![0.0; cap],
-            target_pi_cache: critics[0].target.cache(cap),
-            q_sa: vec![0.0; cap],
-        };
+        let shards = (0..config.threads)
+            .map(|i| {
+                // A shard after the first holds at most half of the batch.
+                let capacity = if i == 0 { cap } else { cap.div_ceil(2) };
+                Shard::new(&actor, &critics, capacity, input, config.action_dim)
+            })
+            .collect();
         let act_cap = 16;
         let act_ws = ActWorkspace {
             x: vec![0.0; act_cap * critic_width],
@@ -353,7 +421,8 @@ impl Ddpg {
             critics,
             obs_norm: Normalizer::from_settings(config.observation_dim, &config.norm),
             goal_norm: Normalizer::from_settings(config.goal_dim, &config.norm),
-            ws,
+            shards,
+            noise: vec![0.0; if config.td3.is_some() { cap * config.action_dim } else { 0 }],
             act_ws,
             rng,
             updates: 0,
@@ -431,19 +500,28 @@ impl Ddpg {
         Ok(rows)
     }
 
-    /// Computes both losses and their gradients (left in the workspace's gradient buffers)
+    /// Number of shards (threads) an update of `rows` rows is split into: the configured
+    /// thread count, as long as every shard keeps at least [`MIN_SHARD_ROWS`] rows.
+    pub fn shards_for(&self, rows: usize) -> usize {
+        self.config.threads.min(rows / MIN_SHARD_ROWS).max(1)
+    }
+
+    /// Computes both losses and their gradients (left in the first shard's gradient buffers)
     /// without changing any parameter.
     ///
-    /// With `threads ≥ 2` the work runs as two parallel branches in two phases (rayon::join):
-    /// phase 1 = {target, Q(s, a)} ‖ {π(s), Q(s, π(s))}; phase 2 = {critic loss and backward} ‖
-    /// {actor loss and backward}. Each branch runs its matrix products sequentially, so the
-    /// result is the same bit for bit as with one thread.
+    /// The batch is split into [`Ddpg::shards_for`] blocks of consecutive rows; each block's
+    /// forward and backward passes run on one thread (rayon::join), sequentially inside, into
+    /// the block's own gradient buffers, which are then summed in block order. Every loss is
+    /// a sum over rows divided by batch-wide counts, so the sum of the blocks' gradients is
+    /// the whole batch's gradient: equal to the one-thread result up to float rounding, and
+    /// bit-identical from run to run for a given thread count.
     fn losses_and_gradients(
         &mut self,
         batch: &Batch,
         supervised_active: bool,
     ) -> Result<(UpdateStats, bool), LearnerError> {
         let rows = self.check_batch(batch)?;
+        let n_shards = self.shards_for(rows);
         let Ddpg {
             config: c,
             actor,
@@ -451,234 +529,87 @@ impl Ddpg {
             critics,
             obs_norm,
             goal_norm,
-            ws,
+            shards,
+            noise,
             rng,
             updates,
             ..
         } = self;
-        let par = Par::Seq;
-        let split = c.threads > 1;
-        let input = c.observation_dim + c.goal_dim;
         let act = c.action_dim;
-        let width = input + act;
-        let max_u = c.max_u;
-
-        // 0. Inputs. The actor reads the first `input` columns of x_sa.
-        normalise_inputs(
-            obs_norm,
-            goal_norm,
-            &batch.observations,
-            &batch.desired_goals,
-            rows,
-            &mut ws.x_sa[..rows * width],
-        );
-        normalise_inputs(
-            obs_norm,
-            goal_norm,
-            &batch.next_observations,
-            &batch.desired_goals,
-            rows,
-            &mut ws.x_next[..rows * width],
-        );
-        for r in 0..rows {
-            for k in 0..act {
-                ws.x_sa[(input + k) * rows + r] = batch.actions[r * act + k] / max_u;
+        if let Some(td3) = c.td3 {
+            // Target policy smoothing noise, drawn for the whole batch in a fixed order (action
+            // column by column) whatever the split.
+            for v in &mut noise[..rows * act] {
+                let n: f32 = StandardNormal.sample(rng);
+                *v = (n * td3.policy_noise).clamp(-td3.noise_clip, td3.noise_clip) * c.max_u;
             }
         }
-        ws.x_spi[..rows * input].copy_from_slice(&ws.x_sa[..rows * input]);
-        let x_sa = &ws.x_sa[..rows * width];
-        let critics: &[Critic] = critics;
-        let actor: &Mlp = actor;
-        let actor_target: &Mlp = actor_target;
-
-        // Phase 1, left: the target y = r + γ (1 − terminated) Q'(s', π'(s')) (truncation keeps
-        // bootstrapping), then Q(s, a) of every critic.
-        let mut phase1_left = || {
-            let x_next = &mut ws.x_next[..rows * width];
-            let pi_next = actor_target.forward(
-                &x_next[..rows * input],
-                rows,
-                &mut ws.actor_target_cache,
-                par,
-            );
-            for k in 0..act {
-                for r in 0..rows {
-                    let mut a = pi_next[k * rows + r];
-                    if let Some(td3) = c.td3 {
-                        // Target policy smoothing: clipped Gaussian noise, then clip to the bounds.
-                        let n: f32 = StandardNormal.sample(rng);
-                        let noise =
-                            (n * td3.policy_noise).clamp(-td3.noise_clip, td3.noise_clip) * max_u;
-                        a = (a + noise).clamp(-max_u, max_u);
-                    }
-                    x_next[(input + k) * rows + r] = a / max_u;
-                }
-            }
-            for (i, critic) in critics.iter().enumerate() {
-                let q_next = critic
-                    .target
-                    .forward(x_next, rows, &mut ws.cache_target[i], par);
-                for (target, &q) in ws.target_q[..rows].iter_mut().zip(&q_next[..rows]) {
-                    // TD3 takes the smaller of the twin targets.
-                    *target = if i == 0 { q } else { target.min(q) };
-                }
-            }
-            for r in 0..rows {
-                let mut y =
-                    batch.rewards[r] + c.gamma * (1.0 - batch.terminated[r]) * ws.target_q[r];
-                if let Some((lo, hi)) = c.target_clip {
-                    // The reference clips the target to the range of attainable returns.
-                    y = y.clamp(lo, hi);
-                }
-                ws.target_q[r] = y;
-            }
-            for (i, critic) in critics.iter().enumerate() {
-                let q = critic.net.forward(x_sa, rows, &mut ws.cache_sa[i], par);
-                if i == 0 {
-                    ws.q_sa[..rows].copy_from_slice(q);
-                }
-            }
-        };
-        let supervised = if supervised_active {
-            c.supervised_critic
-        } else {
-            None
-        };
-        // Phase 1, right: π(s) and Q(s, π(s)) with the current actor and first critic, needed
-        // by the actor loss and the Q-filter, and for Zuo's Q_sup Q'(s, π(s)) with the first
-        // target critic.
-        let mut phase1_right = || {
-            let pi = actor.forward(&x_sa[..rows * input], rows, &mut ws.actor_cache, par);
-            ws.pi[..rows * act].copy_from_slice(pi);
-            for k in 0..act {
-                for r in 0..rows {
-                    ws.x_spi[(input + k) * rows + r] = pi[k * rows + r] / max_u;
-                }
-            }
-            let q_pi = critics[0].net.forward(
-                &ws.x_spi[..rows * width],
-                rows,
-                &mut ws.critic_pi_cache,
-                par,
-            );
-            ws.q_pi[..rows].copy_from_slice(q_pi);
-            if supervised.is_some() {
-                let q_pi_target = critics[0].target.forward(
-                    &ws.x_spi[..rows * width],
-                    rows,
-                    &mut ws.target_pi_cache,
-                    par,
-                );
-                ws.q_pi_target[..rows].copy_from_slice(q_pi_target);
-            }
-        };
-        if split {
-            rayon::join(phase1_left, phase1_right);
-        } else {
-            phase1_left();
-            phase1_right();
-        }
-
-        // Phase 2, left: the critic loss(es) and their gradients.
-        let mut critic_stats = (0.0f32, 0.0f32, 0.0f32);
-        let mut phase2_left = || {
-            for (i, critic) in critics.iter().enumerate() {
-                let q = critic.net.output(&ws.cache_sa[i]);
-                let (loss, sup) = critic_loss(
-                    q,
-                    &ws.target_q[..rows],
-                    supervised.map(|s| SupervisedTerms {
-                        settings: s,
-                        is_demo: &batch.is_demo,
-                        q_pi_target: &ws.q_pi_target[..rows],
-                        pi: &ws.pi[..rows * act],
-                        actions: &batch.actions,
-                        action_dim: act,
-                    }),
-                    &mut ws.d_q[..rows],
-                );
-                if i == 0 {
-                    critic_stats.1 = sup;
-                    critic_stats.2 = q.iter().sum::<f32>() / rows as f32;
-                }
-                critic_stats.0 += loss;
-                critic.net.backward(
-                    x_sa,
-                    &mut ws.cache_sa[i],
-                    &ws.d_q[..rows],
-                    Some(&mut ws.critic_grads[i]),
-                    None,
-                    par,
-                );
-            }
-        };
-        // Phase 2, right: the actor loss (TD3 delays it) and its gradient.
         let actor_due = match c.td3 {
             Some(td3) => *updates % td3.policy_delay.max(1) as u64 == 0,
             None => true,
         };
-        let mut actor_out = None;
-        let mut phase2_right = || {
-            if !actor_due {
-                return;
-            }
-            let (lambda1, lambda2, q_filter) = match c.behaviour_cloning {
-                Some(bc) => (bc.lambda1, bc.lambda2, bc.q_filter),
-                None => (1.0, 0.0, false),
-            };
-            // dL/dQ(s, π(s)) = −λ1 / rows; back through the critic to its action inputs only.
-            ws.d_qpi[..rows].fill(-lambda1 / rows as f32);
-            critics[0].net.backward(
-                &ws.x_spi[..rows * width],
-                &mut ws.critic_pi_cache,
-                &ws.d_qpi[..rows],
-                None,
-                Some(InputGrad {
-                    first_col: input,
-                    out: &mut ws.dq_da[..rows * act],
-                }),
-                par,
-            );
-            let terms = ActorTerms {
-                lambda1,
-                lambda2,
-                action_l2: c.action_l2,
-                max_u,
-                q_filter,
-                is_demo: &batch.is_demo,
-                q_sa: &ws.q_sa[..rows],
-                q_pi: &ws.q_pi[..rows],
-                actions: &batch.actions,
-            };
-            let out = actor_loss_output_grad(
-                &ws.pi[..rows * act],
-                &ws.dq_da[..rows * act],
-                &terms,
-                &mut ws.d_pi[..rows * act],
-            );
-            actor.backward(
-                &x_sa[..rows * input],
-                &mut ws.actor_cache,
-                &ws.d_pi[..rows * act],
-                Some(&mut ws.actor_grad),
-                None,
-                par,
-            );
-            actor_out = Some(out);
+        let inputs = UpdateInputs {
+            config: c,
+            actor,
+            actor_target,
+            critics,
+            obs_norm,
+            goal_norm,
+            batch,
+            noise: &noise[..],
+            rows,
+            n_demo: batch.is_demo.iter().filter(|d| **d).count(),
+            actor_due,
+            supervised: if supervised_active {
+                c.supervised_critic
+            } else {
+                None
+            },
         };
-        if split {
-            rayon::join(phase2_left, phase2_right);
-        } else {
-            phase2_left();
-            phase2_right();
+        let shards = &mut shards[..n_shards];
+        let (base, extra) = (rows / n_shards, rows % n_shards);
+        let mut row0 = 0;
+        for (i, shard) in shards.iter_mut().enumerate() {
+            shard.row0 = row0;
+            shard.rows = base + usize::from(i < extra);
+            debug_assert!(shard.rows <= shard.capacity);
+            row0 += shard.rows;
         }
+        run_shards(shards, &inputs);
+
+        // Sums in shard order.
+        let (first, rest) = shards.split_first_mut().expect("at least one shard");
+        let mut sums = first.sums;
+        for shard in rest.iter() {
+            for (g, o) in first.critic_grads.iter_mut().zip(&shard.critic_grads) {
+                crate::kernels::add_assign(g, o);
+            }
+            if actor_due {
+                crate::kernels::add_assign(&mut first.actor_grad, &shard.actor_grad);
+            }
+            sums.add(&shard.sums);
+        }
+        let n = rows as f32;
         let mut stats = UpdateStats {
-            critic_loss: critic_stats.0,
-            supervised_loss: critic_stats.1,
-            mean_q: critic_stats.2,
+            mean_q: sums.q_sa / n,
             ..UpdateStats::default()
         };
-        if let Some(out) = actor_out {
+        for i in 0..critics.len() {
+            let mut loss = sums.critic_sq[i] / n;
+            if inputs.supervised.is_some() && inputs.n_demo > 0 {
+                let j_sup = sums.supervised_sq[i] / inputs.n_demo as f32;
+                loss += inputs.supervised.map_or(0.0, |s| s.lambda) * j_sup;
+                if i == 0 {
+                    stats.supervised_loss = j_sup;
+                }
+            }
+            stats.critic_loss += loss;
+        }
+        if actor_due {
+            let (lambda1, lambda2, q_filter) = actor_weights(c);
+            let out = sums
+                .actor
+                .finish(lambda1, lambda2, c.action_l2, q_filter, rows, act);
             stats.actor_loss = Some(out.loss);
             stats.bc_loss = out.bc_loss;
             stats.q_filter_accept = out.q_filter_accept;
@@ -709,12 +640,12 @@ impl Ddpg {
 
     /// Gradient of the last computed critic loss w.r.t. the first critic's parameters.
     pub fn critic_gradient(&self) -> &[f32] {
-        &self.ws.critic_grads[0]
+        &self.shards[0].critic_grads[0]
     }
 
     /// Gradient of the last computed actor loss w.r.t. the actor's parameters.
     pub fn actor_gradient(&self) -> &[f32] {
-        &self.ws.actor_grad
+        &self.shards[0].actor_grad
     }
 
     /// Mutable actor (tests and checkpoint surgery).
@@ -748,12 +679,14 @@ impl Ddpg {
         sync: &mut dyn GradientSync,
     ) -> Result<UpdateStats, LearnerError> {
         let (stats, actor_due) = self.losses_and_gradients(batch, supervised_active)?;
-        for grad in &mut self.ws.critic_grads {
+        let grads = &mut self.shards[0];
+        for grad in &mut grads.critic_grads {
             sync.average(grad);
         }
         if actor_due {
-            sync.average(&mut self.ws.actor_grad);
+            sync.average(&mut grads.actor_grad);
         }
+        let grads = &self.shards[0];
         let update = self.updates;
         let finite = |what, ok: bool| {
             if ok {
@@ -763,19 +696,18 @@ impl Ddpg {
             }
         };
         finite("critic loss", stats.critic_loss.is_finite())?;
-        for grad in &self.ws.critic_grads {
+        for grad in &grads.critic_grads {
             finite("critic gradient", all_finite(grad))?;
         }
         if actor_due {
             finite("actor loss", stats.actor_loss.is_some_and(f32::is_finite))?;
-            finite("actor gradient", all_finite(&self.ws.actor_grad))?;
+            finite("actor gradient", all_finite(&grads.actor_grad))?;
         }
-        for (critic, grad) in self.critics.iter_mut().zip(&self.ws.critic_grads) {
+        for (critic, grad) in self.critics.iter_mut().zip(&grads.critic_grads) {
             critic.adam.step(critic.net.params_mut(), grad);
         }
         if actor_due {
-            self.actor_adam
-                .step(self.actor.params_mut(), &self.ws.actor_grad);
+            self.actor_adam.step(self.actor.params_mut(), &grads.actor_grad);
         }
         self.updates += 1;
         Ok(stats)
@@ -908,6 +840,254 @@ fn normalise_inputs(
     goal_norm.normalize_into_columns(goals, rows, dst, obs_norm.size());
 }
 
+/// `(λ1, λ2, q_filter)` of the actor loss (`(1, 0, false)` without behaviour cloning).
+fn actor_weights(c: &DdpgConfig) -> (f32, f32, bool) {
+    match c.behaviour_cloning {
+        Some(bc) => (bc.lambda1, bc.lambda2, bc.q_filter),
+        None => (1.0, 0.0, false),
+    }
+}
+
+/// Runs every shard, splitting the slice in halves between the threads (rayon::join does not
+/// allocate, so the update stays allocation-free).
+fn run_shards(shards: &mut [Shard], inputs: &UpdateInputs<'_>) {
+    match shards {
+        [] => {}
+        [one] => one.run(inputs),
+        _ => {
+            let (left, right) = shards.split_at_mut(shards.len() / 2);
+            join(|| run_shards(left, inputs), || run_shards(right, inputs));
+        }
+    }
+}
+
+#[cfg(feature = "rayon")]
+fn join(a: impl FnOnce() + Send, b: impl FnOnce() + Send) {
+    rayon::join(a, b);
+}
+
+/// Without the `rayon` feature the shards run one after the other, with the same result.
+#[cfg(not(feature = "rayon"))]
+fn join(a: impl FnOnce() + Send, b: impl FnOnce() + Send) {
+    a();
+    b();
+}
+
+impl ShardSums {
+    fn add(&mut self, o: &ShardSums) {
+        for i in 0..2 {
+            self.critic_sq[i] += o.critic_sq[i];
+            self.supervised_sq[i] += o.supervised_sq[i];
+        }
+        self.q_sa += o.q_sa;
+        self.actor.add(&o.actor);
+    }
+}
+
+impl Shard {
+    /// Forward and backward passes of this shard's rows, sequential (`Par::Seq`).
+    fn run(&mut self, u: &UpdateInputs<'_>) {
+        let c = u.config;
+        let par = Par::Seq;
+        let (r0, n) = (self.row0, self.rows);
+        let (od, gd, act) = (c.observation_dim, c.goal_dim, c.action_dim);
+        let input = od + gd;
+        let width = input + act;
+        let max_u = c.max_u;
+        let batch = u.batch;
+        // π(s) is needed by the actor loss, and by Zuo's Q_sup.
+        let need_pi = u.actor_due || u.supervised.is_some();
+        let stride = if need_pi { 2 * n } else { n };
+        self.sums = ShardSums::default();
+
+        // 0. Inputs.
+        let goals = &batch.desired_goals[r0 * gd..(r0 + n) * gd];
+        normalise_inputs(
+            u.obs_norm,
+            u.goal_norm,
+            &batch.observations[r0 * od..(r0 + n) * od],
+            goals,
+            n,
+            &mut self.x_s[..n * input],
+        );
+        normalise_inputs(
+            u.obs_norm,
+            u.goal_norm,
+            &batch.next_observations[r0 * od..(r0 + n) * od],
+            goals,
+            n,
+            &mut self.x_next[..n * width],
+        );
+        let x_q = &mut self.x_q[..stride * width];
+        for j in 0..input {
+            let src = &self.x_s[j * n..(j + 1) * n];
+            x_q[j * stride..j * stride + n].copy_from_slice(src);
+            if need_pi {
+                x_q[j * stride + n..(j + 1) * stride].copy_from_slice(src);
+            }
+        }
+        let actions = &batch.actions[r0 * act..(r0 + n) * act];
+        for k in 0..act {
+            let col = &mut x_q[(input + k) * stride..][..n];
+            for (r, x) in col.iter_mut().enumerate() {
+                *x = actions[r * act + k] / max_u;
+            }
+        }
+
+        // 1. The target y = r + γ (1 − terminated) Q'(s', π'(s')) (truncation keeps
+        // bootstrapping).
+        let x_next = &mut self.x_next[..n * width];
+        let pi_next =
+            u.actor_target
+                .forward(&x_next[..n * input], n, &mut self.actor_target_cache, par);
+        for k in 0..act {
+            for r in 0..n {
+                let mut a = pi_next[k * n + r];
+                if c.td3.is_some() {
+                    a = (a + u.noise[k * u.rows + r0 + r]).clamp(-max_u, max_u);
+                }
+                x_next[(input + k) * n + r] = a / max_u;
+            }
+        }
+        let target_q = &mut self.target_q[..n];
+        for (i, critic) in u.critics.iter().enumerate() {
+            let q_next = critic
+                .target
+                .forward(x_next, n, &mut self.cache_target[i], par);
+            for (target, &q) in target_q.iter_mut().zip(q_next) {
+                // TD3 takes the smaller of the twin targets.
+                *target = if i == 0 { q } else { target.min(q) };
+            }
+        }
+        for (r, y) in target_q.iter_mut().enumerate() {
+            let row = r0 + r;
+            let mut v = batch.rewards[row] + c.gamma * (1.0 - batch.terminated[row]) * *y;
+            if let Some((lo, hi)) = c.target_clip {
+                // The reference clips the target to the range of attainable returns.
+                v = v.clamp(lo, hi);
+            }
+            *y = v;
+        }
+
+        // 2. π(s) into the second block of the critic input.
+        if need_pi {
+            let pi = u
+                .actor
+                .forward(&self.x_s[..n * input], n, &mut self.actor_cache, par);
+            self.pi[..n * act].copy_from_slice(pi);
+            for k in 0..act {
+                let col = &mut x_q[(input + k) * stride + n..][..n];
+                for (x, p) in col.iter_mut().zip(&pi[k * n..(k + 1) * n]) {
+                    *x = p / max_u;
+                }
+            }
+        }
+        let x_q = &self.x_q[..stride * width];
+
+        // 3. Q(s, a) of every critic, and Q(s, π(s)) of the first in the same pass; Zuo's
+        // Q'(s, π(s)) with the first target critic.
+        for (i, critic) in u.critics.iter().enumerate() {
+            let q_rows = if i == 0 { stride } else { n };
+            critic
+                .net
+                .forward_strided(x_q, q_rows, stride, &mut self.cache_q[i], par);
+        }
+        if u.supervised.is_some() {
+            let q = u.critics[0].target.forward_strided(
+                &x_q[n..],
+                n,
+                stride,
+                &mut self.target_pi_cache,
+                par,
+            );
+            self.q_pi_target[..n].copy_from_slice(q);
+        }
+
+        // 4. Critic losses and their gradients (the first critic's backward also carries the
+        // actor loss's dL/dQ(s, π(s)) down to its action inputs).
+        let demo = &batch.is_demo[r0..r0 + n];
+        let (lambda1, lambda2, q_filter) = actor_weights(c);
+        for (i, critic) in u.critics.iter().enumerate() {
+            let q = &critic.net.output(&self.cache_q[i])[..n];
+            let d_q = &mut self.d_q[i];
+            let (sq, sup) = critic_loss_block(
+                q,
+                target_q,
+                u.supervised.map(|s| SupervisedTerms {
+                    settings: s,
+                    is_demo: demo,
+                    q_pi_target: &self.q_pi_target[..n],
+                    pi: &self.pi[..n * act],
+                    actions,
+                    action_dim: act,
+                }),
+                u.rows,
+                u.n_demo,
+                &mut d_q[..n],
+            );
+            self.sums.critic_sq[i] = sq;
+            self.sums.supervised_sq[i] = sup;
+            if i == 0 {
+                self.sums.q_sa = q.iter().sum();
+            }
+            let actor_block = i == 0 && u.actor_due;
+            let rows = if actor_block { 2 * n } else { n };
+            if actor_block {
+                // dL/dQ(s, π(s)) = −λ1 / rows.
+                d_q[n..2 * n].fill(-lambda1 / u.rows as f32);
+            }
+            critic.net.backward_rows(
+                x_q,
+                &mut self.cache_q[i],
+                &d_q[..rows],
+                RowSplit {
+                    col_stride: stride,
+                    rows,
+                    param_rows: n,
+                    input_grad_first_row: n,
+                },
+                Some(&mut self.critic_grads[i]),
+                actor_block.then(|| InputGrad {
+                    first_col: input,
+                    out: &mut self.dq_da[..n * act],
+                }),
+                par,
+            );
+        }
+
+        // 5. The actor loss (TD3 delays it) and its gradient.
+        if u.actor_due {
+            let q0 = u.critics[0].net.output(&self.cache_q[0]);
+            let terms = ActorTerms {
+                lambda1,
+                lambda2,
+                action_l2: c.action_l2,
+                max_u,
+                q_filter,
+                is_demo: demo,
+                q_sa: &q0[..n],
+                q_pi: &q0[n..2 * n],
+                actions,
+            };
+            self.sums.actor = actor_loss_block(
+                &self.pi[..n * act],
+                &self.dq_da[..n * act],
+                &terms,
+                u.rows,
+                &mut self.d_pi[..n * act],
+            );
+            u.actor.backward(
+                &self.x_s[..n * input],
+                &mut self.actor_cache,
+                &self.d_pi[..n * act],
+                Some(&mut self.actor_grad),
+                None,
+                par,
+            );
+        }
+    }
+}
+
 fn all_finite(values: &[f32]) -> bool {
     values.iter().all(|v| v.is_finite())
 }
@@ -934,39 +1114,61 @@ pub fn critic_loss(
     d_q: &mut [f32],
 ) -> (f32, f32) {
     let rows = q.len();
-    let mut loss = 0.0f32;
-    for r in 0..rows {
-        let e = q[r] - y[r];
-        loss += e * e;
-        d_q[r] = 2.0 * e / rows as f32;
-    }
-    loss /= rows as f32;
+    let n_demo = supervised
+        .as_ref()
+        .map_or(0, |s| s.is_demo.iter().filter(|d| **d).count());
+    let lambda = supervised.as_ref().map_or(0.0, |s| s.settings.lambda);
+    let (sq, sup) = critic_loss_block(q, y, supervised, rows, n_demo, d_q);
+    let mut loss = sq / rows as f32;
     let mut j_sup = 0.0;
-    if let Some(s) = supervised {
-        let n_demo = s.is_demo.iter().filter(|d| **d).count();
-        if n_demo > 0 {
-            for r in (0..rows).filter(|r| s.is_demo[*r]) {
-                let dist2: f32 = (0..s.action_dim)
-                    .map(|k| {
-                        let d = s.pi[k * rows + r] - s.actions[r * s.action_dim + k];
-                        d * d
-                    })
-                    .sum();
-                let h = if dist2.sqrt() < s.settings.epsilon {
-                    0.0
-                } else {
-                    s.settings.margin
-                };
-                let q_sup = h + s.q_pi_target[r];
-                let e = q_sup - q[r];
-                j_sup += e * e;
-                d_q[r] += -2.0 * s.settings.lambda * e / n_demo as f32;
-            }
-            j_sup /= n_demo as f32;
-            loss += s.settings.lambda * j_sup;
-        }
+    if n_demo > 0 {
+        j_sup = sup / n_demo as f32;
+        loss += lambda * j_sup;
     }
     (loss, j_sup)
+}
+
+/// The critic loss over a block of the batch's rows, for a batch of `total_rows` rows with
+/// `n_demo` demo rows: writes `dL/dq` of the block into `d_q` and returns the block's sums
+/// `(Σ (q − y)², Σ_demo (Q_sup − q)²)`.
+fn critic_loss_block(
+    q: &[f32],
+    y: &[f32],
+    supervised: Option<SupervisedTerms<'_>>,
+    total_rows: usize,
+    n_demo: usize,
+    d_q: &mut [f32],
+) -> (f32, f32) {
+    let rows = q.len();
+    let mut sq = 0.0f32;
+    for r in 0..rows {
+        let e = q[r] - y[r];
+        sq += e * e;
+        d_q[r] = 2.0 * e / total_rows as f32;
+    }
+    let mut sup_sq = 0.0;
+    if let Some(s) = supervised
+        && n_demo > 0
+    {
+        for r in (0..rows).filter(|r| s.is_demo[*r]) {
+            let dist2: f32 = (0..s.action_dim)
+                .map(|k| {
+                    let d = s.pi[k * rows + r] - s.actions[r * s.action_dim + k];
+                    d * d
+                })
+                .sum();
+            let h = if dist2.sqrt() < s.settings.epsilon {
+                0.0
+            } else {
+                s.settings.margin
+            };
+            let q_sup = h + s.q_pi_target[r];
+            let e = q_sup - q[r];
+            sup_sq += e * e;
+            d_q[r] += -2.0 * s.settings.lambda * e / n_demo as f32;
+        }
+    }
+    (sq, sup_sq)
 }
 
 /// Inputs of the actor loss besides `π` and `dQ/da`.
@@ -1003,36 +1205,91 @@ pub fn actor_loss_output_grad(
 ) -> ActorLossOutput {
     let rows = t.q_pi.len();
     let act = pi.len() / rows;
-    let mean_q = t.q_pi.iter().sum::<f32>() / rows as f32;
-    let mut l2 = 0.0;
-    let elems = (rows * act) as f32;
+    actor_loss_block(pi, dq_da, t, rows, d_pi).finish(
+        t.lambda1,
+        t.lambda2,
+        t.action_l2,
+        t.q_filter,
+        rows,
+        act,
+    )
+}
+
+/// Sums of the actor loss over a block of rows.
+#[derive(Debug, Clone, Copy, Default)]
+struct ActorSums {
+    q_pi: f32,
+    l2: f32,
+    bc: f32,
+    demo_rows: usize,
+    accepted: usize,
+}
+
+impl ActorSums {
+    fn add(&mut self, o: &ActorSums) {
+        self.q_pi += o.q_pi;
+        self.l2 += o.l2;
+        self.bc += o.bc;
+        self.demo_rows += o.demo_rows;
+        self.accepted += o.accepted;
+    }
+
+    fn finish(
+        &self,
+        lambda1: f32,
+        lambda2: f32,
+        action_l2: f32,
+        q_filter: bool,
+        rows: usize,
+        act: usize,
+    ) -> ActorLossOutput {
+        let mean_q = self.q_pi / rows as f32;
+        let l2 = self.l2 / (rows * act) as f32;
+        ActorLossOutput {
+            loss: lambda1 * (-mean_q + action_l2 * l2) + lambda2 * self.bc,
+            bc_loss: self.bc,
+            q_filter_accept: (q_filter && self.demo_rows > 0)
+                .then(|| self.accepted as f32 / self.demo_rows as f32),
+        }
+    }
+}
+
+/// The actor loss over a block of the rows of a `total_rows`-row batch: writes its gradient
+/// w.r.t. `π` into `d_pi` and returns the block's sums.
+fn actor_loss_block(
+    pi: &[f32],
+    dq_da: &[f32],
+    t: &ActorTerms<'_>,
+    total_rows: usize,
+    d_pi: &mut [f32],
+) -> ActorSums {
+    let rows = t.q_pi.len();
+    let act = pi.len() / rows.max(1);
+    let mut sums = ActorSums {
+        q_pi: t.q_pi.iter().sum::<f32>(),
+        ..ActorSums::default()
+    };
+    let elems = (total_rows * act) as f32;
     for i in 0..rows * act {
         let p = pi[i] / t.max_u;
-        l2 += p * p;
+        sums.l2 += p * p;
         // The critic sees π / max_u, hence the chain factor 1 / max_u.
         d_pi[i] = dq_da[i] / t.max_u + t.lambda1 * t.action_l2 * 2.0 * p / (t.max_u * elems);
     }
-    l2 /= elems;
-    let mut bc_loss = 0.0;
-    let (mut demo_rows, mut accepted) = (0usize, 0usize);
     if t.lambda2 != 0.0 {
         for r in (0..rows).filter(|r| t.is_demo[*r]) {
-            demo_rows += 1;
+            sums.demo_rows += 1;
             // Q-filter: clone the demonstrator only where its action looks better than π's.
             if t.q_filter && t.q_sa[r] <= t.q_pi[r] {
                 continue;
             }
-            accepted += 1;
+            sums.accepted += 1;
             for k in 0..act {
                 let d = pi[k * rows + r] - t.actions[r * act + k];
-                bc_loss += d * d;
+                sums.bc += d * d;
                 d_pi[k * rows + r] += t.lambda2 * 2.0 * d;
             }
         }
     }
-    ActorLossOutput {
-        loss: t.lambda1 * (-mean_q + t.action_l2 * l2) + t.lambda2 * bc_loss,
-        bc_loss,
-        q_filter_accept: (t.q_filter && demo_rows > 0).then(|| accepted as f32 / demo_rows as f32),
-    }
+    sums
 }

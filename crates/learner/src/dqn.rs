@@ -17,6 +17,8 @@ use crate::{Adam, LearnerError, Mlp, MlpCache, Normalizer, OutputActivation};
 
 /// Regression loss of the TD error.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum TdLoss {
     MeanSquared,
     /// Smooth L1 with δ = 1 (as in SB3's DQN).
@@ -25,6 +27,8 @@ pub enum TdLoss {
 
 /// Settings of a DQN learner.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct DqnConfig {
     pub observation_dim: usize,
     pub goal_dim: usize,
@@ -113,11 +117,7 @@ impl Dqn {
             act_cache: q.cache(1),
             act_best: Vec::new(),
             updates: 0,
-            par: if config.threads > 1 {
-                Par::rayon(config.threads)
-            } else {
-                Par::Seq
-            },
+            par: threads_par(config.threads),
             q,
             config,
         })
@@ -330,4 +330,14 @@ fn argmax_rows(values: &[f32], rows: usize, cols: usize, out: &mut [usize]) {
         }
         out[r] = best;
     }
+}
+
+/// faer's parallelism for `threads` threads (sequential without the `rayon` feature).
+fn threads_par(threads: usize) -> Par {
+    #[cfg(feature = "rayon")]
+    if threads > 1 {
+        return Par::rayon(threads);
+    }
+    let _ = threads;
+    Par::Seq
 }

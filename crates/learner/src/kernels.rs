@@ -54,12 +54,12 @@ multiversion! {
 }
 
 multiversion! {
-    /// `out[j] = Σ_r dz[j · rows + r]` for every column `j` (bias gradients), summed in 16
-    /// interleaved lanes so that the loop vectorises; the order is fixed, so it is
-    /// deterministic.
-    pub fn column_sums(dz: &[f32], rows: usize, out: &mut [f32]) {
+    /// `out[j] = Σ_{r < rows} dz[j · stride + r]` for every column `j` (bias gradients),
+    /// summed in 16 interleaved lanes so that the loop vectorises; the order is fixed, so it
+    /// is deterministic.
+    pub fn column_sums(dz: &[f32], stride: usize, rows: usize, out: &mut [f32]) {
         for (j, o) in out.iter_mut().enumerate() {
-            let col = &dz[j * rows..(j + 1) * rows];
+            let col = &dz[j * stride..j * stride + rows];
             let mut lanes = [0.0f32; 16];
             let mut chunks = col.chunks_exact(16);
             for c in &mut chunks {
@@ -79,6 +79,17 @@ multiversion! {
                 width /= 2;
             }
             *o = lanes[0];
+        }
+    }
+}
+
+multiversion! {
+    /// `acc += other`, element by element (summing the shards' gradients).
+    pub fn add_assign(acc: &mut [f32], other: &[f32]) {
+        let n = acc.len();
+        let other = &other[..n];
+        for i in 0..n {
+            acc[i] += other[i];
         }
     }
 }
@@ -112,7 +123,7 @@ mod tests {
         let rows = 37;
         let dz: Vec<f32> = (0..rows * 3).map(|i| (i as f32 * 0.37).sin()).collect();
         let mut out = [0.0f32; 3];
-        column_sums(&dz, rows, &mut out);
+        column_sums(&dz, rows, rows, &mut out);
         for j in 0..3 {
             let plain: f64 = dz[j * rows..(j + 1) * rows].iter().map(|x| *x as f64).sum();
             assert!((out[j] as f64 - plain).abs() < 1e-5);

@@ -24,6 +24,7 @@
 //! averaging — the normaliser's sums can still be merged).
 
 mod adam;
+#[cfg(feature = "bench")]
 pub mod bench;
 pub mod ddpg;
 pub mod dqn;
@@ -40,7 +41,7 @@ pub use ddpg::{
 };
 pub use dqn::{Dqn, DqnConfig, DqnStats, TdLoss};
 pub use error::LearnerError;
-pub use mlp::{InputGrad, Mlp, MlpCache, OutputActivation};
+pub use mlp::{InputGrad, Mlp, MlpCache, OutputActivation, RowSplit};
 pub use normalizer::{Normalizer, NormalizerStats};
 pub use sync::{GradientSync, LocalSync};
 pub use tensors::{Tensor, TensorData, TensorMap};

@@ -49,6 +49,34 @@ pub struct InputGrad<'a> {
     pub out: &'a mut [f32],
 }
 
+/// Which rows of a cached forward pass a [`Mlp::backward_rows`] call uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RowSplit {
+    /// Distance between the starts of two input columns (the input's row count when it is a
+    /// plain column-major matrix).
+    pub col_stride: usize,
+    /// Rows to propagate: the first `rows` rows of the forward pass.
+    pub rows: usize,
+    /// Parameter gradients are taken over rows `0 .. param_rows`.
+    pub param_rows: usize,
+    /// The input gradient is taken over rows `input_grad_first_row .. rows`.
+    pub input_grad_first_row: usize,
+}
+
+/// A column-major `rows × cols` view whose columns start `col_stride` elements apart.
+fn input_view(input: &[f32], rows: usize, cols: usize, col_stride: usize) -> MatRef<'_, f32> {
+    assert!(
+        col_stride >= rows && input.len() >= (cols - 1) * col_stride + rows,
+        "input must be rows × input_dim with column stride {col_stride}"
+    );
+    MatRef::from_column_major_slice_with_stride(
+        &input[..(cols - 1) * col_stride + rows],
+        rows,
+        cols,
+        col_stride,
+    )
+}
+
 impl MlpCache {
     /// Rows the cache can hold.
     pub fn capacity(&self) -> usize {
@@ -152,32 +180,47 @@ impl Mlp {
         cache: &'c mut MlpCache,
         par: Par,
     ) -> &'c [f32] {
-        assert!(
-            rows <= cache.capacity,
-            "batch of {rows} rows exceeds cache capacity {}",
-            cache.capacity
-        );
         assert_eq!(
             input.len(),
             rows * self.sizes[0],
             "input must be rows × input_dim"
         );
+        self.forward_strided(input, rows, rows, cache, par)
+    }
+
+    /// [`Mlp::forward`] on `rows` rows of a column-major matrix whose columns start
+    /// `col_stride` elements apart (column `j` is `input[j · col_stride ..][..rows]`), so that
+    /// a block of rows of a taller matrix is read in place.
+    pub fn forward_strided<'c>(
+        &self,
+        input: &[f32],
+        rows: usize,
+        col_stride: usize,
+        cache: &'c mut MlpCache,
+        par: Par,
+    ) -> &'c [f32] {
+        assert!(
+            rows <= cache.capacity,
+            "batch of {rows} rows exceeds cache capacity {}",
+            cache.capacity
+        );
+        let input = input_view(input, rows, self.sizes[0], col_stride);
         cache.rows = rows;
         let n = self.n_layers();
         for l in 0..n {
             let (fan_in, fan_out) = (self.sizes[l], self.sizes[l + 1]);
             let (done, rest) = cache.outs.split_at_mut(l);
-            let x: &[f32] = if l == 0 {
+            let x = if l == 0 {
                 input
             } else {
-                &done[l - 1][..rows * fan_in]
+                MatRef::from_column_major_slice(&done[l - 1][..rows * fan_in], rows, fan_in)
             };
             let y = &mut rest[0][..rows * fan_out];
             let (w, b) = self.layer_ranges(l);
             matmul(
                 MatMut::from_column_major_slice_mut(y, rows, fan_out),
                 Accum::Replace,
-                MatRef::from_column_major_slice(x, rows, fan_in),
+                x,
                 MatRef::from_column_major_slice(&self.params[w], fan_in, fan_out),
                 1.0f32,
                 par,
@@ -214,22 +257,73 @@ impl Mlp {
         input: &[f32],
         cache: &mut MlpCache,
         d_output: &[f32],
-        mut param_grads: Option<&mut [f32]>,
+        param_grads: Option<&mut [f32]>,
         input_grad: Option<InputGrad<'_>>,
         par: Par,
     ) {
         let rows = cache.rows;
+        assert_eq!(
+            input.len(),
+            rows * self.sizes[0],
+            "input must be rows × input_dim"
+        );
+        self.backward_rows(
+            input,
+            cache,
+            d_output,
+            RowSplit {
+                col_stride: rows,
+                rows,
+                param_rows: rows,
+                input_grad_first_row: 0,
+            },
+            param_grads,
+            input_grad,
+            par,
+        );
+    }
+
+    /// The general backward pass: propagates the first `split.rows` rows of the forward pass
+    /// held in `cache` (`d_output` is `split.rows × output_dim`), accumulates the parameter
+    /// gradients over rows `0 .. split.param_rows` only, and writes the input gradient of rows
+    /// `split.input_grad_first_row .. split.rows` (`input_grad.out` is that many rows × n).
+    ///
+    /// This is how one forward pass over two stacked batches (the critic on `[s, a]` and on
+    /// `[s, π(s)]`) serves two losses: the critic's parameter gradient from the first block,
+    /// the actor's action gradient from the second.
+    #[allow(clippy::too_many_arguments)]
+    pub fn backward_rows(
+        &self,
+        input: &[f32],
+        cache: &mut MlpCache,
+        d_output: &[f32],
+        split: RowSplit,
+        mut param_grads: Option<&mut [f32]>,
+        input_grad: Option<InputGrad<'_>>,
+        par: Par,
+    ) {
+        let RowSplit {
+            col_stride,
+            rows,
+            param_rows,
+            input_grad_first_row,
+        } = split;
+        let cached = cache.rows;
+        assert!(
+            rows <= cached,
+            "backward over {rows} rows of a {cached}-row forward pass"
+        );
+        assert!(
+            param_rows <= rows && input_grad_first_row <= rows,
+            "row split out of range"
+        );
         let n = self.n_layers();
         assert_eq!(
             d_output.len(),
             rows * self.output_dim(),
             "d_output must be rows × output_dim"
         );
-        assert_eq!(
-            input.len(),
-            rows * self.sizes[0],
-            "input must be rows × input_dim"
-        );
+        let input = input_view(input, rows, self.sizes[0], col_stride);
         if let Some(g) = param_grads.as_deref() {
             assert_eq!(
                 g.len(),
@@ -243,18 +337,31 @@ impl Mlp {
             grad_b,
             ..
         } = cache;
+        // Rows `0..rows` of the cached output of layer `l` (column stride `cached`).
+        fn layer_out(outs: &[f32], rows: usize, width: usize, cached: usize) -> MatRef<'_, f32> {
+            MatRef::from_column_major_slice_with_stride(
+                &outs[..cached * width],
+                rows,
+                width,
+                cached,
+            )
+        }
         // `dz` holds the gradient w.r.t. the pre-activation of the current layer.
         let out_dim = self.output_dim();
         {
-            let y = &outs[n - 1][..rows * out_dim];
+            let y = &outs[n - 1];
             let dz = &mut grad_a[..rows * out_dim];
             match self.output {
                 OutputActivation::Linear => dz.copy_from_slice(d_output),
                 OutputActivation::Tanh { scale } => {
-                    for ((d, g), y) in dz.iter_mut().zip(d_output).zip(y) {
-                        // y = s·tanh(z)  ⇒  dy/dz = s·(1 − (y/s)²)
-                        let t = y / scale;
-                        *d = g * scale * (1.0 - t * t);
+                    for j in 0..out_dim {
+                        let (dz, g) = (&mut dz[j * rows..][..rows], &d_output[j * rows..][..rows]);
+                        let y = &y[j * cached..][..rows];
+                        for ((d, g), y) in dz.iter_mut().zip(g).zip(y) {
+                            // y = s·tanh(z)  ⇒  dy/dz = s·(1 − (y/s)²)
+                            let t = y / scale;
+                            *d = g * scale * (1.0 - t * t);
+                        }
                     }
                 }
             }
@@ -263,25 +370,25 @@ impl Mlp {
         let (mut dz_buf, mut dx_buf) = (grad_a, grad_b);
         for l in (0..n).rev() {
             let (fan_in, fan_out) = (self.sizes[l], self.sizes[l + 1]);
-            let x: &[f32] = if l == 0 {
+            let x = if l == 0 {
                 input
             } else {
-                &outs[l - 1][..rows * fan_in]
+                layer_out(&outs[l - 1], rows, fan_in, cached)
             };
             let dz = &dz_buf[..rows * fan_out];
             let (w, b) = self.layer_ranges(l);
             let dz_mat = MatRef::from_column_major_slice(dz, rows, fan_out);
             if let Some(g) = param_grads.as_deref_mut() {
-                // dW = Xᵀ · dZ, db = column sums of dZ.
+                // dW = Xᵀ · dZ, db = column sums of dZ (over the parameter rows).
                 matmul(
                     MatMut::from_column_major_slice_mut(&mut g[w.clone()], fan_in, fan_out),
                     Accum::Replace,
-                    MatRef::from_column_major_slice(x, rows, fan_in).transpose(),
-                    dz_mat,
+                    x.subrows(0, param_rows).transpose(),
+                    dz_mat.subrows(0, param_rows),
                     1.0f32,
                     par,
                 );
-                crate::kernels::column_sums(dz, rows, &mut g[b]);
+                crate::kernels::column_sums(dz, rows, param_rows, &mut g[b]);
             }
             let w_mat = MatRef::from_column_major_slice(&self.params[w], fan_in, fan_out);
             if l > 0 {
@@ -295,19 +402,27 @@ impl Mlp {
                     1.0f32,
                     par,
                 );
-                crate::kernels::relu_mask(dx, x);
+                let below = &outs[l - 1];
+                for (j, d) in dx.chunks_exact_mut(rows).enumerate() {
+                    crate::kernels::relu_mask(d, &below[j * cached..][..rows]);
+                }
                 std::mem::swap(&mut dz_buf, &mut dx_buf);
             } else if let Some(ig) = input_grad.take() {
-                let cols = ig.out.len() / rows;
-                assert_eq!(ig.out.len(), rows * cols, "input_grad.out must be rows × n");
+                let ig_rows = rows - input_grad_first_row;
+                let cols = if ig_rows == 0 { 0 } else { ig.out.len() / ig_rows };
+                assert_eq!(
+                    ig.out.len(),
+                    ig_rows * cols,
+                    "input_grad.out must be rows × n"
+                );
                 assert!(
                     ig.first_col + cols <= fan_in,
                     "input_grad columns out of range"
                 );
                 matmul(
-                    MatMut::from_column_major_slice_mut(ig.out, rows, cols),
+                    MatMut::from_column_major_slice_mut(ig.out, ig_rows, cols),
                     Accum::Replace,
-                    dz_mat,
+                    dz_mat.subrows(input_grad_first_row, ig_rows),
                     w_mat.subrows(ig.first_col, cols).transpose(),
                     1.0f32,
                     par,

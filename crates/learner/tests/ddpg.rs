@@ -3,6 +3,7 @@
 
 use herd_core::Batch;
 use herd_learner::ddpg::{ActorTerms, SupervisedTerms, actor_loss_output_grad, critic_loss};
+use herd_learner::ddpg::MIN_SHARD_ROWS;
 use herd_learner::{
     BehaviourCloning, Ddpg, DdpgConfig, Dqn, DqnConfig, LearnerError, NormSettings,
     SupervisedCritic, Td3Options, TdLoss,
@@ -243,9 +244,113 @@ fn same_seed_same_parameters_bit_for_bit() {
         .unwrap();
     let (a, b) = pool.install(|| (run(2), run(2)));
     assert_eq!(a, b);
-    // Two threads split the update into branches that each run sequentially: the result is
-    // the one-thread result, bit for bit.
+    // A batch this small (below 2 × MIN_SHARD_ROWS rows) is not split between the threads:
+    // the two-thread result is the one-thread result, bit for bit.
     assert_eq!(a, run(1));
+}
+
+/// Every option on, and a batch large enough to be split between threads.
+fn split_config(threads: usize) -> DdpgConfig {
+    let mut c = small_config();
+    c.batch_capacity = 3 * MIN_SHARD_ROWS;
+    c.threads = threads;
+    c.td3 = Some(Td3Options::default());
+    c.behaviour_cloning = Some(BehaviourCloning {
+        lambda1: 0.5,
+        lambda2: 0.2,
+        q_filter: true,
+    });
+    c.supervised_critic = Some(SupervisedCritic {
+        epsilon: 0.1,
+        margin: 0.5,
+        lambda: 1.0,
+    });
+    c
+}
+
+fn assert_close(what: &str, a: &[f32], b: &[f32]) {
+    assert_eq!(a.len(), b.len());
+    let scale = b.iter().fold(0.0f32, |m, v| m.max(v.abs()));
+    assert!(scale > 0.0, "{what}: all zero");
+    for (i, (x, y)) in a.iter().zip(b).enumerate() {
+        assert!(
+            (x - y).abs() <= 1e-4 * scale,
+            "{what}[{i}]: {x} split vs {y} whole (scale {scale})"
+        );
+    }
+}
+
+#[test]
+fn split_batch_update_matches_the_one_thread_update() {
+    // 2 × MIN_SHARD_ROWS + 1 rows: two uneven shards with 2 threads, three with 3.
+    let rows = 2 * MIN_SHARD_ROWS + 1;
+    let batch = random_batch(rows, 40, &split_config(1), 21);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(3)
+        .build()
+        .unwrap();
+    let mut whole = Ddpg::new(split_config(1)).unwrap();
+    assert_eq!(whole.shards_for(rows), 1);
+    let w = whole.compute_gradients(&batch, true).unwrap();
+    for threads in [2, 3] {
+        let mut split = Ddpg::new(split_config(threads)).unwrap();
+        assert_eq!(split.shards_for(rows), 2);
+        let s = pool.install(|| split.compute_gradients(&batch, true).unwrap());
+        assert_close("critic gradient", split.critic_gradient(), whole.critic_gradient());
+        assert_close("actor gradient", split.actor_gradient(), whole.actor_gradient());
+        let pairs = [
+            (s.critic_loss, w.critic_loss),
+            (s.actor_loss.unwrap(), w.actor_loss.unwrap()),
+            (s.bc_loss, w.bc_loss),
+            (s.supervised_loss, w.supervised_loss),
+            (s.mean_q, w.mean_q),
+        ];
+        for (a, b) in pairs {
+            assert!((a - b).abs() <= 1e-5 * b.abs().max(1.0), "{a} vs {b}");
+        }
+        assert_eq!(s.q_filter_accept, w.q_filter_accept);
+    }
+    // Three shards of a larger batch.
+    let rows = 3 * MIN_SHARD_ROWS;
+    let batch = random_batch(rows, 40, &split_config(1), 22);
+    let mut split = Ddpg::new(split_config(3)).unwrap();
+    assert_eq!(split.shards_for(rows), 3);
+    pool.install(|| split.compute_gradients(&batch, true).unwrap());
+    // A fresh learner: the TD3 smoothing noise of a second update would differ.
+    let mut whole = Ddpg::new(split_config(1)).unwrap();
+    whole.compute_gradients(&batch, true).unwrap();
+    assert_close("critic gradient", split.critic_gradient(), whole.critic_gradient());
+    assert_close("actor gradient", split.actor_gradient(), whole.actor_gradient());
+}
+
+#[test]
+fn split_batch_training_is_bit_identical_run_to_run_and_close_to_one_thread() {
+    let rows = 2 * MIN_SHARD_ROWS + 7;
+    let run = |threads: usize| {
+        let c = split_config(threads);
+        let mut ddpg = Ddpg::new(c.clone()).unwrap();
+        for i in 0..12 {
+            let batch = random_batch(rows, 30, &c, 300 + i);
+            ddpg.update(&batch, i < 6).unwrap();
+            if i % 4 == 3 {
+                ddpg.update_target();
+            }
+        }
+        ddpg
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let (a, b) = pool.install(|| (run(2), run(2)));
+    assert_eq!(a.export_tensors(), b.export_tensors());
+    // Outside a two-thread pool (rayon's global pool, or none) the same shards give the same
+    // bits.
+    assert_eq!(a.export_tensors(), run(2).export_tensors());
+    let one = run(1);
+    assert_ne!(a.export_tensors(), one.export_tensors(), "the batch was not split");
+    assert_close("actor", a.actor().params(), one.actor().params());
+    assert_close("critic", a.critic().params(), one.critic().params());
 }
 
 #[test]
@@ -410,4 +515,55 @@ fn dqn_regresses_and_round_trips() {
         dqn.update(&b),
         Err(LearnerError::Dimension { .. })
     ));
+}
+
+/// The settings structs read and write as plain data (`--features serde`); missing fields of
+/// the structs with defaults take them, unknown fields are refused.
+#[cfg(feature = "serde")]
+#[test]
+fn settings_round_trip_through_serde() {
+    let mut c = small_config();
+    c.td3 = Some(Td3Options::default());
+    c.behaviour_cloning = Some(BehaviourCloning {
+        lambda1: 0.001,
+        lambda2: 0.0078,
+        q_filter: true,
+    });
+    c.supervised_critic = Some(SupervisedCritic {
+        epsilon: 0.1,
+        margin: 0.5,
+        lambda: 1.0,
+    });
+    let text = serde_json::to_string(&c).unwrap();
+    let back: DdpgConfig = serde_json::from_str(&text).unwrap();
+    assert_eq!(back, c);
+    let norm: NormSettings = serde_json::from_str(r#"{"norm_clip": 3.0}"#).unwrap();
+    assert_eq!(
+        norm,
+        NormSettings {
+            norm_clip: 3.0,
+            ..NormSettings::default()
+        }
+    );
+    assert!(serde_json::from_str::<Td3Options>(r#"{"policy_nois": 0.1}"#).is_err());
+    let loss: TdLoss = serde_json::from_str(r#""huber""#).unwrap();
+    assert_eq!(loss, TdLoss::Huber);
+    let dqn = DqnConfig {
+        observation_dim: 3,
+        goal_dim: 1,
+        n_actions: 2,
+        hidden: vec![8],
+        lr: 1e-3,
+        gamma: 0.9,
+        polyak: 0.95,
+        double_dqn: true,
+        loss: TdLoss::MeanSquared,
+        target_clip: None,
+        norm: NormSettings::default(),
+        batch_capacity: 4,
+        threads: 1,
+        seed: 0,
+    };
+    let back: DqnConfig = serde_json::from_str(&serde_json::to_string(&dqn).unwrap()).unwrap();
+    assert_eq!(back, dqn);
 }

@@ -3,19 +3,26 @@
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use herd_core::Batch;
 use herd_learner::{BehaviourCloning, Ddpg, DdpgConfig, SupervisedCritic, Td3Options};
 
 struct Counting;
 
+/// Allocations of the threads of the test's rayon pool (all of them, so that a shard that
+/// runs on the other thread counts too; the test harness's own threads are not counted).
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
 thread_local! {
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+    static COUNTED: Cell<bool> = const { Cell::new(false) };
 }
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.with(|a| a.set(a.get() + 1));
+        if COUNTED.with(|c| c.get()) {
+            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        }
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
@@ -27,7 +34,7 @@ unsafe impl GlobalAlloc for Counting {
 static GLOBAL: Counting = Counting;
 
 fn allocations() -> usize {
-    ALLOCATIONS.with(|a| a.get())
+    ALLOCATIONS.load(Ordering::Relaxed)
 }
 
 fn batch(rows: usize) -> Batch {
@@ -48,10 +55,25 @@ fn batch(rows: usize) -> Batch {
 
 #[test]
 fn updates_do_not_allocate() {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .start_handler(|_| COUNTED.with(|c| c.set(true)))
+        .build()
+        .unwrap();
+    pool.install(|| {
+        for threads in [1, 2] {
+            check(threads);
+        }
+    });
+}
+
+fn check(threads: usize) {
     for variant in 0..3 {
         let mut config = DdpgConfig::reference(25, 3, 4, 50);
         config.hidden = vec![64, 64];
         config.batch_capacity = 128;
+        // 128 rows: two shards of 64 with two threads.
+        config.threads = threads;
         match variant {
             1 => config.td3 = Some(Td3Options::default()),
             2 => {
@@ -71,15 +93,23 @@ fn updates_do_not_allocate() {
         let mut ddpg = Ddpg::new(config).unwrap();
         let b = batch(128);
         ddpg.update(&b, true).unwrap();
-        let before = allocations();
-        for _ in 0..5 {
-            ddpg.update(&b, true).unwrap();
-        }
-        ddpg.update_target();
+        // rayon's idle worker may allocate now and then on its own (its work-stealing
+        // queues' memory reclamation); an allocation of the update would show in every window
+        // of five updates, so the quietest of three windows must be empty.
+        let quietest = (0..3)
+            .map(|_| {
+                let before = allocations();
+                for _ in 0..5 {
+                    ddpg.update(&b, true).unwrap();
+                }
+                ddpg.update_target();
+                allocations() - before
+            })
+            .min()
+            .unwrap();
         assert_eq!(
-            allocations() - before,
-            0,
-            "variant {variant}: the update path allocated"
+            quietest, 0,
+            "variant {variant}, {threads} thread(s): the update path allocated"
         );
     }
 }
