@@ -67,6 +67,6 @@ fn run(cli: Cli) -> Result<()> {
         Command::Eval(args) => eval::run(args),
         Command::Plot(args) => report::plot(args),
         Command::Table(args) => report::table(args),
-        Command::Bench(args) => bench::run(args.json, args.seconds),
+        Command::Bench(args) => bench::run(args),
     }
 }

@@ -44,10 +44,22 @@ fn fetch_batch(rows: usize, seed: u64) -> Batch {
 /// `batch` rows with `threads` threads, measured over at least `min_time`. Must run inside a
 /// rayon pool of at least `threads` threads when `threads > 1`.
 pub fn ddpg_updates(batch: usize, threads: usize, min_time: Duration) -> UpdateBench {
+    ddpg_updates_split(batch, threads, crate::ddpg::MIN_SHARD_ROWS, min_time)
+}
+
+/// [`ddpg_updates`] with the batch split between the threads only when every shard keeps at
+/// least `min_shard_rows` rows (see [`Ddpg::set_min_shard_rows`]).
+pub fn ddpg_updates_split(
+    batch: usize,
+    threads: usize,
+    min_shard_rows: usize,
+    min_time: Duration,
+) -> UpdateBench {
     let mut config = DdpgConfig::reference(25, 3, 4, 50);
     config.batch_capacity = batch;
     config.threads = threads;
     let mut ddpg = Ddpg::new(config).expect("reference config is valid");
+    ddpg.set_min_shard_rows(min_shard_rows);
     let b = fetch_batch(batch, 1);
     for _ in 0..3 {
         ddpg.update(&b, false).expect("finite");

@@ -355,6 +355,7 @@ pub struct Ddpg {
     shards: Vec<Shard>,
     /// TD3 smoothing noise of the current update.
     noise: Vec<f32>,
+    min_shard_rows: usize,
     act_ws: ActWorkspace,
     rng: ChaCha8Rng,
     updates: u64,
@@ -422,7 +423,15 @@ impl Ddpg {
             obs_norm: Normalizer::from_settings(config.observation_dim, &config.norm),
             goal_norm: Normalizer::from_settings(config.goal_dim, &config.norm),
             shards,
-            noise: vec![0.0; if config.td3.is_some() { cap * config.action_dim } else { 0 }],
+            noise: vec![
+                0.0;
+                if config.td3.is_some() {
+                    cap * config.action_dim
+                } else {
+                    0
+                }
+            ],
+            min_shard_rows: MIN_SHARD_ROWS,
             act_ws,
             rng,
             updates: 0,
@@ -503,7 +512,13 @@ impl Ddpg {
     /// Number of shards (threads) an update of `rows` rows is split into: the configured
     /// thread count, as long as every shard keeps at least [`MIN_SHARD_ROWS`] rows.
     pub fn shards_for(&self, rows: usize) -> usize {
-        self.config.threads.min(rows / MIN_SHARD_ROWS).max(1)
+        self.config.threads.min(rows / self.min_shard_rows).max(1)
+    }
+
+    /// Changes the smallest shard from [`MIN_SHARD_ROWS`] (for benchmarks that measure where
+    /// splitting starts to pay; any value gives the same result up to float rounding).
+    pub fn set_min_shard_rows(&mut self, rows: usize) {
+        self.min_shard_rows = rows.max(1);
     }
 
     /// Computes both losses and their gradients (left in the first shard's gradient buffers)
@@ -707,7 +722,8 @@ impl Ddpg {
             critic.adam.step(critic.net.params_mut(), grad);
         }
         if actor_due {
-            self.actor_adam.step(self.actor.params_mut(), &grads.actor_grad);
+            self.actor_adam
+                .step(self.actor.params_mut(), &grads.actor_grad);
         }
         self.updates += 1;
         Ok(stats)

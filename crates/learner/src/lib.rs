@@ -15,9 +15,17 @@
 //!   formats are the runner's business.
 //!
 //! Batches are the row-major [`herd_core::Batch`]; internally a batch is a column-major
-//! `rows × features` matrix so that narrow outputs stay fast. Parallelism is explicit: the
-//! `threads` setting of a learner selects faer's `Par::Seq` or `Par::rayon(n)` (running inside
-//! the caller's rayon pool).
+//! `rows × features` matrix so that narrow outputs stay fast. Parallelism is explicit: with
+//! `threads = n` a DDPG update splits its batch into up to `n` shards of rows, one per rayon
+//! thread of the caller's pool, and sums their gradients in a fixed order (the same bits for
+//! a given thread count); DQN's `threads` selects faer's `Par::rayon(n)`.
+//!
+//! Cargo features: `rayon` (default: thread parallelism; without it every thread count runs
+//! its shards one after the other, with the same result, and neither rayon nor faer's rayon
+//! support is built), `bench` (the `bench` module, the update benchmark of
+//! `cargo xtask bench`), `serde` (`Serialize` / `Deserialize` on [`DdpgConfig`],
+//! [`NormSettings`], [`Td3Options`], [`BehaviourCloning`], [`SupervisedCritic`], [`DqnConfig`]
+//! and [`TdLoss`]).
 //!
 //! It depends only on herd-core (never on buffers, environments or the simulator) and knows
 //! no file format. Limitations: dense layers only; one process (no MPI-style gradient

@@ -409,7 +409,7 @@ impl Mlp {
                 std::mem::swap(&mut dz_buf, &mut dx_buf);
             } else if let Some(ig) = input_grad.take() {
                 let ig_rows = rows - input_grad_first_row;
-                let cols = if ig_rows == 0 { 0 } else { ig.out.len() / ig_rows };
+                let cols = ig.out.len().checked_div(ig_rows).unwrap_or(0);
                 assert_eq!(
                     ig.out.len(),
                     ig_rows * cols,

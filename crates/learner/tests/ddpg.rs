@@ -2,8 +2,8 @@
 //! allocation-free updates, NaN handling.
 
 use herd_core::Batch;
-use herd_learner::ddpg::{ActorTerms, SupervisedTerms, actor_loss_output_grad, critic_loss};
 use herd_learner::ddpg::MIN_SHARD_ROWS;
+use herd_learner::ddpg::{ActorTerms, SupervisedTerms, actor_loss_output_grad, critic_loss};
 use herd_learner::{
     BehaviourCloning, Ddpg, DdpgConfig, Dqn, DqnConfig, LearnerError, NormSettings,
     SupervisedCritic, Td3Options, TdLoss,
@@ -296,8 +296,16 @@ fn split_batch_update_matches_the_one_thread_update() {
         let mut split = Ddpg::new(split_config(threads)).unwrap();
         assert_eq!(split.shards_for(rows), 2);
         let s = pool.install(|| split.compute_gradients(&batch, true).unwrap());
-        assert_close("critic gradient", split.critic_gradient(), whole.critic_gradient());
-        assert_close("actor gradient", split.actor_gradient(), whole.actor_gradient());
+        assert_close(
+            "critic gradient",
+            split.critic_gradient(),
+            whole.critic_gradient(),
+        );
+        assert_close(
+            "actor gradient",
+            split.actor_gradient(),
+            whole.actor_gradient(),
+        );
         let pairs = [
             (s.critic_loss, w.critic_loss),
             (s.actor_loss.unwrap(), w.actor_loss.unwrap()),
@@ -319,8 +327,16 @@ fn split_batch_update_matches_the_one_thread_update() {
     // A fresh learner: the TD3 smoothing noise of a second update would differ.
     let mut whole = Ddpg::new(split_config(1)).unwrap();
     whole.compute_gradients(&batch, true).unwrap();
-    assert_close("critic gradient", split.critic_gradient(), whole.critic_gradient());
-    assert_close("actor gradient", split.actor_gradient(), whole.actor_gradient());
+    assert_close(
+        "critic gradient",
+        split.critic_gradient(),
+        whole.critic_gradient(),
+    );
+    assert_close(
+        "actor gradient",
+        split.actor_gradient(),
+        whole.actor_gradient(),
+    );
 }
 
 #[test]
@@ -348,7 +364,11 @@ fn split_batch_training_is_bit_identical_run_to_run_and_close_to_one_thread() {
     // bits.
     assert_eq!(a.export_tensors(), run(2).export_tensors());
     let one = run(1);
-    assert_ne!(a.export_tensors(), one.export_tensors(), "the batch was not split");
+    assert_ne!(
+        a.export_tensors(),
+        one.export_tensors(),
+        "the batch was not split"
+    );
     assert_close("actor", a.actor().params(), one.actor().params());
     assert_close("critic", a.critic().params(), one.critic().params());
 }
