@@ -592,17 +592,31 @@ impl Ddpg {
         }
         run_shards(shards, &inputs);
 
-        // Sums in shard order.
+        // Sums in shard order: the critics' gradients on one thread, the actor's on another.
         let (first, rest) = shards.split_first_mut().expect("at least one shard");
         let mut sums = first.sums;
         for shard in rest.iter() {
-            for (g, o) in first.critic_grads.iter_mut().zip(&shard.critic_grads) {
-                crate::kernels::add_assign(g, o);
-            }
-            if actor_due {
-                crate::kernels::add_assign(&mut first.actor_grad, &shard.actor_grad);
-            }
             sums.add(&shard.sums);
+        }
+        if !rest.is_empty() {
+            let (critic_grads, actor_grad) = (&mut first.critic_grads, &mut first.actor_grad);
+            let rest = &*rest;
+            join(
+                || {
+                    for shard in rest {
+                        for (g, o) in critic_grads.iter_mut().zip(&shard.critic_grads) {
+                            crate::kernels::add_assign(g, o);
+                        }
+                    }
+                },
+                || {
+                    if actor_due {
+                        for shard in rest {
+                            crate::kernels::add_assign(actor_grad, &shard.actor_grad);
+                        }
+                    }
+                },
+            );
         }
         let n = rows as f32;
         let mut stats = UpdateStats {
@@ -718,12 +732,26 @@ impl Ddpg {
             finite("actor loss", stats.actor_loss.is_some_and(f32::is_finite))?;
             finite("actor gradient", all_finite(&grads.actor_grad))?;
         }
-        for (critic, grad) in self.critics.iter_mut().zip(&grads.critic_grads) {
-            critic.adam.step(critic.net.params_mut(), grad);
-        }
-        if actor_due {
-            self.actor_adam
-                .step(self.actor.params_mut(), &grads.actor_grad);
+        // The critics' Adam steps and the actor's on two threads when the update was split
+        // (element-wise, so the result does not depend on it).
+        let split = self.shards_for(batch.len()) > 1;
+        let (critics, actor, actor_adam) =
+            (&mut self.critics, &mut self.actor, &mut self.actor_adam);
+        let mut step_critics = move || {
+            for (critic, grad) in critics.iter_mut().zip(&grads.critic_grads) {
+                critic.adam.step(critic.net.params_mut(), grad);
+            }
+        };
+        let mut step_actor = move || {
+            if actor_due {
+                actor_adam.step(actor.params_mut(), &grads.actor_grad);
+            }
+        };
+        if split {
+            join(step_critics, step_actor);
+        } else {
+            step_critics();
+            step_actor();
         }
         self.updates += 1;
         Ok(stats)

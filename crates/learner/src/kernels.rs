@@ -1,9 +1,10 @@
 //! Element-wise kernels of the update (Adam, bias sums, activation masks), written so that
-//! the compiler vectorises them, and compiled twice on x86-64: for the baseline target and
-//! with AVX2, picked at run time. Both versions do the same IEEE operations in the same order
-//! (no fused multiply-add), so results are bit-identical whichever runs.
+//! the compiler vectorises them, and compiled three times on x86-64: for the baseline target,
+//! with AVX2 and with AVX-512F, picked at run time. Every version does the same IEEE
+//! operations in the same order (Rust never contracts `a * b + c` into a fused multiply-add),
+//! so results are bit-identical whichever runs.
 
-/// Dispatches `$body` to an AVX2 copy of itself when the CPU has it.
+/// Dispatches `$body` to an AVX-512F or AVX2 copy of itself when the CPU has it.
 macro_rules! multiversion {
     ($(#[$meta:meta])* pub fn $name:ident($($arg:ident: $ty:ty),* $(,)?) $body:block) => {
         $(#[$meta])*
@@ -12,9 +13,17 @@ macro_rules! multiversion {
             fn generic($($arg: $ty),*) $body
             #[cfg(target_arch = "x86_64")]
             {
+                #[target_feature(enable = "avx512f")]
+                unsafe fn avx512($($arg: $ty),*) {
+                    generic($($arg),*)
+                }
                 #[target_feature(enable = "avx2")]
                 unsafe fn avx2($($arg: $ty),*) {
                     generic($($arg),*)
+                }
+                if std::arch::is_x86_feature_detected!("avx512f") {
+                    // SAFETY: the CPU supports AVX-512F (checked just above).
+                    return unsafe { avx512($($arg),*) };
                 }
                 if std::arch::is_x86_feature_detected!("avx2") {
                     // SAFETY: the CPU supports AVX2 (checked just above).
