@@ -31,9 +31,9 @@ use crate::{Adam, LearnerError, Mlp, MlpCache, Normalizer, OutputActivation};
 pub struct NormSettings {
     /// Std floor [0.01].
     pub norm_eps: f32,
-    /// Clip after normalising [5].
+    /// Clip after normalising \[5\].
     pub norm_clip: f32,
-    /// Clip of raw inputs [200].
+    /// Clip of raw inputs \[200\].
     pub clip_raw: f32,
     /// Normalise at all [true]; false only clips raw inputs.
     pub enabled: bool,
@@ -59,7 +59,7 @@ pub struct Td3Options {
     pub policy_noise: f32,
     /// Clip of the smoothing noise, as a fraction of `max_u` [0.5].
     pub noise_clip: f32,
-    /// The actor is updated every `policy_delay` critic updates [2].
+    /// The actor is updated every `policy_delay` critic updates \[2\].
     pub policy_delay: u32,
 }
 
