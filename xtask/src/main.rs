@@ -89,7 +89,7 @@ fn run(cli: Cli, stop: std::sync::Arc<std::sync::atomic::AtomicBool>) -> Result<
         Command::Eval(args) => eval::run(args),
         Command::Plot(args) => report::plot(args),
         Command::Table(args) => report::table(args),
-        Command::Bench(args) => bench::run(args.json, args.seconds),
+        Command::Bench(args) => bench::run(args),
         Command::ImportNpz(args) => import_npz::run(args),
     }
 }

@@ -1,9 +1,10 @@
 //! Element-wise kernels of the update (Adam, bias sums, activation masks), written so that
-//! the compiler vectorises them, and compiled twice on x86-64: for the baseline target and
-//! with AVX2, picked at run time. Both versions do the same IEEE operations in the same order
-//! (no fused multiply-add), so results are bit-identical whichever runs.
+//! the compiler vectorises them, and compiled three times on x86-64: for the baseline target,
+//! with AVX2 and with AVX-512F, picked at run time. Every version does the same IEEE
+//! operations in the same order (Rust never contracts `a * b + c` into a fused multiply-add),
+//! so results are bit-identical whichever runs.
 
-/// Dispatches `$body` to an AVX2 copy of itself when the CPU has it.
+/// Dispatches `$body` to an AVX-512F or AVX2 copy of itself when the CPU has it.
 macro_rules! multiversion {
     ($(#[$meta:meta])* pub fn $name:ident($($arg:ident: $ty:ty),* $(,)?) $body:block) => {
         $(#[$meta])*
@@ -12,9 +13,17 @@ macro_rules! multiversion {
             fn generic($($arg: $ty),*) $body
             #[cfg(target_arch = "x86_64")]
             {
+                #[target_feature(enable = "avx512f")]
+                unsafe fn avx512($($arg: $ty),*) {
+                    generic($($arg),*)
+                }
                 #[target_feature(enable = "avx2")]
                 unsafe fn avx2($($arg: $ty),*) {
                     generic($($arg),*)
+                }
+                if std::arch::is_x86_feature_detected!("avx512f") {
+                    // SAFETY: the CPU supports AVX-512F (checked just above).
+                    return unsafe { avx512($($arg),*) };
                 }
                 if std::arch::is_x86_feature_detected!("avx2") {
                     // SAFETY: the CPU supports AVX2 (checked just above).
@@ -54,12 +63,12 @@ multiversion! {
 }
 
 multiversion! {
-    /// `out[j] = Σ_r dz[j · rows + r]` for every column `j` (bias gradients), summed in 16
-    /// interleaved lanes so that the loop vectorises; the order is fixed, so it is
-    /// deterministic.
-    pub fn column_sums(dz: &[f32], rows: usize, out: &mut [f32]) {
+    /// `out[j] = Σ_{r < rows} dz[j · stride + r]` for every column `j` (bias gradients),
+    /// summed in 16 interleaved lanes so that the loop vectorises; the order is fixed, so it
+    /// is deterministic.
+    pub fn column_sums(dz: &[f32], stride: usize, rows: usize, out: &mut [f32]) {
         for (j, o) in out.iter_mut().enumerate() {
-            let col = &dz[j * rows..(j + 1) * rows];
+            let col = &dz[j * stride..j * stride + rows];
             let mut lanes = [0.0f32; 16];
             let mut chunks = col.chunks_exact(16);
             for c in &mut chunks {
@@ -79,6 +88,17 @@ multiversion! {
                 width /= 2;
             }
             *o = lanes[0];
+        }
+    }
+}
+
+multiversion! {
+    /// `acc += other`, element by element (summing the shards' gradients).
+    pub fn add_assign(acc: &mut [f32], other: &[f32]) {
+        let n = acc.len();
+        let other = &other[..n];
+        for i in 0..n {
+            acc[i] += other[i];
         }
     }
 }
@@ -112,7 +132,7 @@ mod tests {
         let rows = 37;
         let dz: Vec<f32> = (0..rows * 3).map(|i| (i as f32 * 0.37).sin()).collect();
         let mut out = [0.0f32; 3];
-        column_sums(&dz, rows, &mut out);
+        column_sums(&dz, rows, rows, &mut out);
         for j in 0..3 {
             let plain: f64 = dz[j * rows..(j + 1) * rows].iter().map(|x| *x as f64).sum();
             assert!((out[j] as f64 - plain).abs() < 1e-5);
