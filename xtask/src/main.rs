@@ -7,7 +7,8 @@
 //! demo generation, benchmarks) runs in-process. One module per command.
 //!
 //! It may depend on any herd crate; nothing depends on it. It is the only crate that uses
-//! `anyhow` and `clap`. Limitations: one process; long jobs are interrupted by Ctrl-C without
+//! `anyhow` and `clap`. Limitations: several processes only through MPI (`train --workers N`,
+//! feature `mpi`: see `workers`); long jobs are interrupted by Ctrl-C without
 //! a final summary (checkpoints written so far stay valid, they are written atomically).
 
 mod bench;
@@ -16,6 +17,7 @@ mod gen_demos;
 mod inspect;
 mod report;
 mod train;
+mod workers;
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};

@@ -4,8 +4,13 @@
 //!
 //! Every worker calls the same operations in the same order with buffers of the same
 //! length; an implementation may rely on that (MPI collectives do).
+//!
+//! With the `mpi` feature, [`mpi::MpiCollective`] makes the ranks of an MPI job the workers.
 
-use herd_learner::GradientSync;
+use herd_learner::{GradientSync, TensorData, TensorMap};
+
+#[cfg(feature = "mpi")]
+pub mod mpi;
 
 /// The group of workers a run trains with.
 pub trait Collective: GradientSync {
@@ -17,6 +22,8 @@ pub trait Collective: GradientSync {
     fn sum_f64(&mut self, values: &mut [f64]);
     /// Replaces `values` on every worker by rank 0's (initial parameters).
     fn broadcast_f32(&mut self, values: &mut [f32]);
+    /// Replaces `values` on every worker by rank 0's (normaliser sums, counters).
+    fn broadcast_f64(&mut self, values: &mut [f64]);
     /// Every worker reports whether it can go on; returns the first failure of any rank (by
     /// rank order) with that rank's message, so that all workers stop together.
     fn agree(&mut self, outcome: Result<(), String>) -> Result<(), RankFailure>;
@@ -49,7 +56,21 @@ impl Collective for SingleProcess {
     }
     fn sum_f64(&mut self, _values: &mut [f64]) {}
     fn broadcast_f32(&mut self, _values: &mut [f32]) {}
+    fn broadcast_f64(&mut self, _values: &mut [f64]) {}
     fn agree(&mut self, outcome: Result<(), String>) -> Result<(), RankFailure> {
         outcome.map_err(|message| RankFailure { rank: 0, message })
+    }
+}
+
+/// Replaces every tensor of `map` by rank 0's, in name order: a learner's whole state
+/// (weights, targets, optimiser moments, normaliser sums) made the same on every worker.
+/// Every worker must hold the same names and shapes (the same config), as
+/// [`Collective`] requires of all its calls.
+pub fn broadcast_tensors(collective: &mut dyn Collective, map: &mut TensorMap) {
+    for tensor in map.values_mut() {
+        match &mut tensor.data {
+            TensorData::F32(values) => collective.broadcast_f32(values),
+            TensorData::F64(values) => collective.broadcast_f64(values),
+        }
     }
 }

@@ -19,8 +19,12 @@
 //! * [`summary`] — groups of runs (a directory of seeds) and the Markdown table of a report:
 //!   the metric at fixed epochs (mean ± std, min–max), first epoch reaching a threshold.
 //!
+//! * [`collective`] — what the workers of a data-parallel run exchange; with the `mpi`
+//!   feature, [`collective::mpi::MpiCollective`] makes the ranks of an MPI job the workers.
+//!
 //! It may depend on every library crate of herd (herd-demos for the arm's scene drawing); nothing depends on it but xtask and the
-//! workspace tests. Limitations: one process (no MPI-style workers).
+//! workspace tests. Limitations: workers are MPI ranks only (no other transport); the default
+//! build is one process.
 
 pub mod agent;
 pub mod checkpoint;

@@ -1,0 +1,265 @@
+//! [`MpiCollective`]: the workers of a run are the ranks of `MPI_COMM_WORLD` (feature `mpi`,
+//! over the system's Open MPI or MPICH through the `mpi` crate).
+//!
+//! **Determinism.** MPI leaves the order in which a reduction adds the ranks' values to the
+//! implementation (it depends on the algorithm it picks for the message size and the number
+//! of ranks), and floating-point addition is not associative, so an `MPI_Allreduce` of sums
+//! need not give the same bits from one layout to the next, nor, for some algorithms, on
+//! every rank. This module therefore does not reduce inside MPI: every sum is an
+//! `MPI_Allgather` of the ranks' buffers followed by a sum in rank order (0, 1, …, N − 1) in
+//! `f64`, computed by every rank on the same gathered bytes. The result is the same on every
+//! rank and from run to run for a given number of ranks, whatever the MPI implementation,
+//! the network or the placement of the ranks. The price is bandwidth: every rank receives
+//! N buffers instead of one reduced buffer, which is what a single machine's shared memory
+//! or a fast network affords for the networks of the HER reference (about 0.6 MB of
+//! gradients per network) up to a few dozen ranks.
+//!
+//! **Threads.** MPI is initialised with `MPI_THREAD_SERIALIZED`: the training loop calls the
+//! collective from inside its rayon pool (not necessarily the main thread), never from two
+//! threads at once.
+//!
+//! **Faults.** A rank that returns an error reaches [`Collective::agree`] with it, and every
+//! rank learns the failing rank and its message. A rank that dies (a signal, an abort, an
+//! exit without `MPI_Finalize`) is not seen here: the launcher ends the job (Open MPI's
+//! `mpirun` kills the remaining ranks as soon as one exits with a non-zero status or without
+//! finalising, and says which rank it was).
+
+use ::mpi::Threading;
+use ::mpi::environment::Universe;
+use ::mpi::topology::SimpleCommunicator;
+use ::mpi::traits::{Communicator, CommunicatorCollectives, Root};
+use herd_learner::GradientSync;
+
+use super::{Collective, RankFailure};
+
+/// The longest failure message [`Collective::agree`] sends to the other ranks, in bytes; a
+/// longer one is cut at a character boundary.
+pub const MAX_MESSAGE_BYTES: usize = 4096;
+
+/// Why MPI could not be set up.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum MpiError {
+    /// `MPI_Init` was already called in this process (only one world per process).
+    #[error("MPI is already initialised in this process")]
+    AlreadyInitialised,
+    /// The MPI library cannot be called from the training loop's threads.
+    #[error(
+        "the MPI library provides thread support {provided:?}, but herd needs Serialized \
+         (the training loop calls MPI from its rayon pool); use an MPI built with thread support"
+    )]
+    ThreadSupport {
+        /// What the library granted.
+        provided: Threading,
+    },
+}
+
+/// The ranks of `MPI_COMM_WORLD` as the workers of one run.
+///
+/// Create it once per process with [`MpiCollective::init`]; dropping it finalises MPI.
+pub struct MpiCollective {
+    world: SimpleCommunicator,
+    rank: usize,
+    size: usize,
+    /// Scratch for gathered `f32` buffers (grown to the largest `size × len` once).
+    gathered_f32: Vec<f32>,
+    /// Scratch for gathered `f64` buffers.
+    gathered_f64: Vec<f64>,
+    /// Kept last: dropping it calls `MPI_Finalize`, after `world` is gone.
+    _universe: Universe,
+}
+
+impl std::fmt::Debug for MpiCollective {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("MpiCollective")
+            .field("rank", &self.rank)
+            .field("size", &self.size)
+            .finish_non_exhaustive()
+    }
+}
+
+impl MpiCollective {
+    /// Initialises MPI (`MPI_Init_thread` with `MPI_THREAD_SERIALIZED`) and takes
+    /// `MPI_COMM_WORLD`. Run outside a launcher, this is a world of one rank.
+    pub fn init() -> Result<Self, MpiError> {
+        let (universe, provided) = ::mpi::initialize_with_threading(Threading::Serialized)
+            .ok_or(MpiError::AlreadyInitialised)?;
+        if matches!(provided, Threading::Single | Threading::Funneled) {
+            return Err(MpiError::ThreadSupport { provided });
+        }
+        let world = universe.world();
+        let rank = usize::try_from(world.rank()).expect("MPI ranks are non-negative");
+        let size = usize::try_from(world.size()).expect("MPI world sizes are positive");
+        Ok(MpiCollective {
+            world,
+            rank,
+            size,
+            gathered_f32: Vec::new(),
+            gathered_f64: Vec::new(),
+            _universe: universe,
+        })
+    }
+
+    /// The name of the machine this rank runs on (`MPI_Get_processor_name`).
+    pub fn processor_name(&self) -> String {
+        ::mpi::environment::processor_name().unwrap_or_else(|_| "unknown".to_string())
+    }
+
+    /// Waits until every rank got here.
+    pub fn barrier(&self) {
+        self.world.barrier();
+    }
+
+    /// Ends the whole job at once (`MPI_Abort`): for a rank that cannot reach the next
+    /// collective call, so that the others do not wait for it.
+    pub fn abort(&self, code: i32) -> ! {
+        self.world.abort(code)
+    }
+}
+
+/// Gathers `values` of every rank into `scratch` (rank-major) and returns it.
+fn gather<'s, T>(
+    world: &SimpleCommunicator,
+    size: usize,
+    values: &[T],
+    scratch: &'s mut Vec<T>,
+) -> &'s [T]
+where
+    T: ::mpi::datatype::Equivalence + Copy + Default,
+{
+    let total = values.len() * size;
+    if scratch.len() < total {
+        scratch.resize(total, T::default());
+    }
+    world.all_gather_into(values, &mut scratch[..total]);
+    &scratch[..total]
+}
+
+impl GradientSync for MpiCollective {
+    /// The mean over ranks, summed in rank order in `f64` (the same bits on every rank).
+    fn average(&mut self, gradients: &mut [f32]) {
+        if self.size == 1 {
+            return;
+        }
+        let n = gradients.len();
+        let all = gather(&self.world, self.size, gradients, &mut self.gathered_f32);
+        let inv = 1.0 / self.size as f64;
+        for (i, g) in gradients.iter_mut().enumerate() {
+            let mut sum = 0.0f64;
+            for r in 0..self.size {
+                sum += all[r * n + i] as f64;
+            }
+            *g = (sum * inv) as f32;
+        }
+    }
+}
+
+impl Collective for MpiCollective {
+    fn rank(&self) -> usize {
+        self.rank
+    }
+
+    fn size(&self) -> usize {
+        self.size
+    }
+
+    /// The sum over ranks in rank order.
+    fn sum_f64(&mut self, values: &mut [f64]) {
+        if self.size == 1 {
+            return;
+        }
+        let n = values.len();
+        let all = gather(&self.world, self.size, values, &mut self.gathered_f64);
+        for (i, v) in values.iter_mut().enumerate() {
+            let mut sum = 0.0f64;
+            for r in 0..self.size {
+                sum += all[r * n + i];
+            }
+            *v = sum;
+        }
+    }
+
+    fn broadcast_f32(&mut self, values: &mut [f32]) {
+        if self.size == 1 {
+            return;
+        }
+        self.world.process_at_rank(0).broadcast_into(values);
+    }
+
+    fn broadcast_f64(&mut self, values: &mut [f64]) {
+        if self.size == 1 {
+            return;
+        }
+        self.world.process_at_rank(0).broadcast_into(values);
+    }
+
+    /// One allgather of a status word per rank (−1: fine, else the length of its message),
+    /// then a broadcast of the first failing rank's message from that rank.
+    fn agree(&mut self, outcome: Result<(), String>) -> Result<(), RankFailure> {
+        let mut message = match outcome {
+            Ok(()) => None,
+            Err(m) => Some(m),
+        };
+        if let Some(m) = &mut message {
+            truncate_at_char(m, MAX_MESSAGE_BYTES);
+        }
+        if self.size == 1 {
+            return match message {
+                None => Ok(()),
+                Some(message) => Err(RankFailure { rank: 0, message }),
+            };
+        }
+        let status: i64 = message.as_ref().map_or(-1, |m| m.len() as i64);
+        let mut all = vec![0i64; self.size];
+        self.world.all_gather_into(&status, &mut all[..]);
+        let Some(failed) = all.iter().position(|&s| s >= 0) else {
+            return Ok(());
+        };
+        // Every rank received the same lengths; a length beyond the cap is a peer that does
+        // not follow this protocol, and nothing is allocated for it.
+        let len = usize::try_from(all[failed])
+            .unwrap_or(0)
+            .min(MAX_MESSAGE_BYTES);
+        let mut bytes = vec![0u8; len];
+        if failed == self.rank {
+            let m = message.as_deref().unwrap_or_default().as_bytes();
+            bytes.copy_from_slice(&m[..len]);
+        }
+        let root = i32::try_from(failed).expect("ranks fit an MPI int");
+        self.world
+            .process_at_rank(root)
+            .broadcast_into(&mut bytes[..]);
+        Err(RankFailure {
+            rank: failed,
+            message: String::from_utf8_lossy(&bytes).into_owned(),
+        })
+    }
+}
+
+/// Cuts `s` to at most `max` bytes, at a character boundary.
+fn truncate_at_char(s: &mut String, max: usize) {
+    if s.len() <= max {
+        return;
+    }
+    let mut end = max;
+    while !s.is_char_boundary(end) {
+        end -= 1;
+    }
+    s.truncate(end);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::truncate_at_char;
+
+    #[test]
+    fn long_messages_are_cut_at_a_character_boundary() {
+        let mut s = "aé".repeat(3); // "aéaéaé": é is two bytes
+        truncate_at_char(&mut s, 5);
+        assert_eq!(s, "aéa");
+        truncate_at_char(&mut s, 2);
+        assert_eq!(s, "a");
+        let mut short = "ok".to_string();
+        truncate_at_char(&mut short, 10);
+        assert_eq!(short, "ok");
+    }
+}
