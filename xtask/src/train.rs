@@ -7,6 +7,8 @@ use clap::Args;
 use herd_runner::config::{TrainConfig, default_run_dir};
 use herd_runner::train::RunOptions;
 
+use crate::workers;
+
 /// Arguments of `cargo xtask train`.
 #[derive(Args)]
 pub struct TrainArgs {
@@ -32,6 +34,10 @@ pub struct TrainArgs {
     /// Print one JSON summary line at the end.
     #[arg(long)]
     json: bool,
+    /// Data-parallel workers: run `mpirun -n N` of this command on this machine (feature
+    /// `mpi`; under an MPI launcher, the job's size). Use `--threads 1` per worker.
+    #[arg(long)]
+    workers: Option<usize>,
 }
 
 /// The experiment of the default job.
@@ -106,6 +112,7 @@ pub fn run(args: TrainArgs) -> Result<()> {
         epochs,
         threads,
         json,
+        workers,
     } = args;
     let default_job = config.is_none();
     let config = config.unwrap_or_else(|| PathBuf::from(DEFAULT_CONFIG));
@@ -120,18 +127,30 @@ pub fn run(args: TrainArgs) -> Result<()> {
         anyhow::ensure!(threads > 0, "--threads must be positive");
         cfg.training.threads = threads;
     }
-    ensure_demos(&cfg, json)?;
+    let argv: Vec<String> = std::env::args().skip(1).collect();
+    let (mut collective, _session) = match workers::start(workers, cfg.training.threads, &argv)? {
+        workers::Role::Launched => return Ok(()),
+        workers::Role::Train(collective, session) => (collective, session),
+    };
+    let (rank, size) = (collective.rank(), collective.size());
+    // Rank 0 alone prints (and draws the progress bar).
+    let json = json || rank != 0;
+    workers::in_rank_order(collective.as_mut(), || ensure_demos(&cfg, json))?;
     let run_dir = run_dir.unwrap_or_else(|| default_run_dir(&config, cfg.training.seed));
-    let summary = herd_runner::train::train(
-        &cfg,
-        &run_dir,
-        &RunOptions {
-            progress: !json,
-            init_from,
-            ..RunOptions::default()
-        },
-    )
-    .with_context(|| format!("training {}", config.display()))?;
+    let options = RunOptions {
+        progress: !json,
+        init_from,
+        ..RunOptions::default()
+    };
+    let trained = herd_runner::train::train_workers(&cfg, &run_dir, &options, collective)
+        .with_context(|| format!("training {}", config.display()));
+    let summary = match size {
+        1 => trained?,
+        _ => trained.with_context(|| format!("rank {rank} of {size}"))?,
+    };
+    if rank != 0 {
+        return Ok(());
+    }
     if json && !default_job {
         println!("{}", serde_json::to_string(&summary)?);
     } else if !json {

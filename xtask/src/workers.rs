@@ -24,10 +24,26 @@ use std::process::Command;
 use anyhow::{Context, Result, bail};
 use herd_runner::collective::{Collective, SingleProcess};
 
+/// What keeps MPI up while this process trains (nothing for one process); drop it after
+/// the collective, on this thread.
+pub struct Session {
+    #[cfg(feature = "mpi")]
+    _mpi: Option<herd_runner::collective::mpi::MpiSession>,
+}
+
+impl Session {
+    fn none() -> Self {
+        Session {
+            #[cfg(feature = "mpi")]
+            _mpi: None,
+        }
+    }
+}
+
 /// Where this process stands.
 pub enum Role {
     /// This process trains: alone, or as one rank of an MPI job.
-    Train(Box<dyn Collective>),
+    Train(Box<dyn Collective>, Session),
     /// This process launched `mpirun`, which has finished successfully.
     Launched,
 }
@@ -61,7 +77,7 @@ pub fn start(workers: Option<usize>, threads: usize, args: &[String]) -> Result<
             join(size)
         }
         None => match workers {
-            None | Some(1) => Ok(Role::Train(Box::new(SingleProcess))),
+            None | Some(1) => Ok(Role::Train(Box::new(SingleProcess), Session::none())),
             Some(n) => launch(n, threads, args),
         },
     }
@@ -69,7 +85,7 @@ pub fn start(workers: Option<usize>, threads: usize, args: &[String]) -> Result<
 
 #[cfg(feature = "mpi")]
 fn join(size: usize) -> Result<Role> {
-    let mpi = herd_runner::collective::mpi::MpiCollective::init()
+    let (session, mpi) = herd_runner::collective::mpi::MpiSession::init()
         .context("starting MPI for data-parallel training")?;
     if mpi.size() != size {
         bail!(
@@ -77,13 +93,18 @@ fn join(size: usize) -> Result<Role> {
             mpi.size()
         );
     }
-    Ok(Role::Train(Box::new(mpi)))
+    Ok(Role::Train(
+        Box::new(mpi),
+        Session {
+            _mpi: Some(session),
+        },
+    ))
 }
 
 #[cfg(not(feature = "mpi"))]
 fn join(size: usize) -> Result<Role> {
     if size == 1 {
-        return Ok(Role::Train(Box::new(SingleProcess)));
+        return Ok(Role::Train(Box::new(SingleProcess), Session::none()));
     }
     bail!(
         "started by an MPI launcher with {size} processes, but this xtask was built without \

@@ -1,6 +1,6 @@
 //! `cargo xtask train --workers 2` end to end (feature `mpi`; `.ci/run` runs it when an MPI
 //! library is installed): the launcher starts `mpirun -n 2` of xtask itself, rank 0 alone
-//! writes the run directory and the summary, and two runs give the same bytes.
+//! prints the summary, two runs give the same bytes, and two workers learn otherwise than one.
 
 use std::path::Path;
 use std::process::Command;
@@ -110,7 +110,9 @@ fn two_worker_runs_are_identical_and_written_once() {
         assert!(x == y, "{file} differs between two 2-worker runs");
     }
     assert_eq!(csv_without_wall_time(&a), csv_without_wall_time(&b));
-    // Two workers collect twice the steps of one, and learn something else than one does.
+    // Rank 0 is seeded as the single process is, and logs its own steps (as the reference
+    // logs per-worker figures): the same counts, but other weights, since rank 1's gradients
+    // and normaliser sums were averaged in.
     let (single_out, _) = train(&config, &single, 1);
     let single_summary: serde_json::Value = serde_json::from_str(
         single_out
@@ -119,11 +121,8 @@ fn two_worker_runs_are_identical_and_written_once() {
             .expect("a JSON summary"),
     )
     .unwrap();
-    assert_eq!(
-        summary["env_steps"].as_u64().unwrap(),
-        2 * single_summary["env_steps"].as_u64().unwrap(),
-        "env steps of 2 workers vs 1:\n{summary}\n{single_summary}"
-    );
+    assert_eq!(summary["env_steps"], single_summary["env_steps"]);
+    assert_eq!(summary["updates"], single_summary["updates"]);
     assert!(
         std::fs::read(a.join("latest.safetensors")).unwrap()
             != std::fs::read(single.join("latest.safetensors")).unwrap(),

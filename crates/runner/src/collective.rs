@@ -5,7 +5,7 @@
 //! Every worker calls the same operations in the same order with buffers of the same
 //! length; an implementation may rely on that (MPI collectives do).
 //!
-//! With the `mpi` feature, [`mpi::MpiCollective`] makes the ranks of an MPI job the workers.
+//! With the `mpi` feature, [`mpi::MpiCollective`] (from [`mpi::MpiSession`]) makes the ranks of an MPI job the workers.
 
 use herd_learner::{GradientSync, TensorData, TensorMap};
 
@@ -13,7 +13,9 @@ use herd_learner::{GradientSync, TensorData, TensorMap};
 pub mod mpi;
 
 /// The group of workers a run trains with.
-pub trait Collective: GradientSync {
+///
+/// `Send`, since the training loop runs on its thread pool.
+pub trait Collective: GradientSync + Send {
     /// This worker's index, 0 for the one that writes logs, checkpoints and state.
     fn rank(&self) -> usize;
     /// Number of workers.

@@ -1,5 +1,5 @@
 //! The public entry of training: [`train`] runs a [`Trainer`] in one process on a thread pool
-//! of `training.threads` threads. The loop itself lives in [`crate::trainer`].
+//! of `training.threads` threads, [`train_workers`] the same as one of several workers. The loop itself lives in [`crate::trainer`].
 
 use std::path::{Path, PathBuf};
 
@@ -10,6 +10,7 @@ use serde::Serialize;
 use crate::RunError;
 use crate::agent::Explorer;
 use crate::checkpoint;
+use crate::collective::{Collective, SingleProcess};
 use crate::config::{Strategy, TrainConfig};
 use crate::envs::{RunEnv, WORKER_SEED_STRIDE};
 use crate::rollout::Rollouts;
@@ -84,6 +85,17 @@ pub fn train(
     run_dir: &Path,
     options: &RunOptions,
 ) -> Result<TrainSummary, RunError> {
+    train_workers(config, run_dir, options, Box::new(SingleProcess))
+}
+
+/// [`train`] as the worker `collective.rank()` of `collective.size()` data-parallel workers
+/// (every worker calls it with the same config); rank 0 alone creates and writes `run_dir`.
+pub fn train_workers(
+    config: &TrainConfig,
+    run_dir: &Path,
+    options: &RunOptions,
+    collective: Box<dyn Collective>,
+) -> Result<TrainSummary, RunError> {
     let io = |path: &Path| {
         let path = path.to_path_buf();
         move |e: std::io::Error| RunError::Io {
@@ -91,8 +103,10 @@ pub fn train(
             message: e.to_string(),
         }
     };
-    std::fs::create_dir_all(run_dir).map_err(io(run_dir))?;
-    checkpoint::write_atomic(&run_dir.join("config.toml"), config.to_toml().as_bytes())?;
+    if collective.rank() == 0 {
+        std::fs::create_dir_all(run_dir).map_err(io(run_dir))?;
+        checkpoint::write_atomic(&run_dir.join("config.toml"), config.to_toml().as_bytes())?;
+    }
     let t = &config.training;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(t.threads)
@@ -101,5 +115,5 @@ pub fn train(
             threads: t.threads,
             source,
         })?;
-    pool.install(|| Trainer::single(config, run_dir, options)?.run())
+    pool.install(|| Trainer::new(config, run_dir, options, collective)?.run())
 }

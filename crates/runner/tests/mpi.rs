@@ -21,7 +21,7 @@ use std::time::{Duration, Instant};
 
 use herd_core::Batch;
 use herd_learner::{Ddpg, DdpgConfig, TensorData, TensorMap};
-use herd_runner::collective::mpi::MpiCollective;
+use herd_runner::collective::mpi::{MpiCollective, MpiSession};
 use herd_runner::collective::{Collective, broadcast_tensors};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -100,7 +100,7 @@ fn state_bytes(map: &TensorMap) -> Vec<u8> {
 
 /// Runs `scenario` on this rank; an error names the rank.
 fn worker(scenario: &str, out: &Path) -> Result<(), String> {
-    let mut mpi = MpiCollective::init().map_err(|e| format!("rank ?: {e}"))?;
+    let (_session, mut mpi) = MpiSession::init().map_err(|e| format!("rank ?: {e}"))?;
     let rank = mpi.rank();
     run_scenario(&mut mpi, scenario, out).map_err(|e| format!("rank {rank}: {e}"))
 }

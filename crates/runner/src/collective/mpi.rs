@@ -16,7 +16,8 @@
 //!
 //! **Threads.** MPI is initialised with `MPI_THREAD_SERIALIZED`: the training loop calls the
 //! collective from inside its rayon pool (not necessarily the main thread), never from two
-//! threads at once.
+//! threads at once. [`MpiSession`] stays on the initialising thread and finalises MPI there;
+//! the [`MpiCollective`] it hands out is `Send`.
 //!
 //! **Faults.** A rank that returns an error reaches [`Collective::agree`] with it, and every
 //! rank learns the failing rank and its message. A rank that dies (a signal, an abort, an
@@ -53,9 +54,53 @@ pub enum MpiError {
     },
 }
 
-/// The ranks of `MPI_COMM_WORLD` as the workers of one run.
+/// MPI itself, for the life of the process's MPI use: dropping it calls `MPI_Finalize`.
 ///
-/// Create it once per process with [`MpiCollective::init`]; dropping it finalises MPI.
+/// It stays on the thread that created it (it is not `Send`): MPI wants `MPI_Finalize` on
+/// the thread that initialised MPI. The [`MpiCollective`] it hands out may travel to the
+/// training loop's threads; it must be dropped before the session (a call after
+/// `MPI_Finalize` makes the MPI library abort the process with an error).
+pub struct MpiSession {
+    _universe: Universe,
+    /// Not `Send`: finalised on the initialising thread.
+    _here: std::marker::PhantomData<*const ()>,
+}
+
+impl std::fmt::Debug for MpiSession {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("MpiSession").finish_non_exhaustive()
+    }
+}
+
+impl MpiSession {
+    /// Initialises MPI (`MPI_Init_thread` with `MPI_THREAD_SERIALIZED`) and returns the
+    /// session with the workers of `MPI_COMM_WORLD`. Run outside a launcher, this is a world
+    /// of one rank.
+    pub fn init() -> Result<(MpiSession, MpiCollective), MpiError> {
+        let (universe, provided) = ::mpi::initialize_with_threading(Threading::Serialized)
+            .ok_or(MpiError::AlreadyInitialised)?;
+        if matches!(provided, Threading::Single | Threading::Funneled) {
+            return Err(MpiError::ThreadSupport { provided });
+        }
+        let world = universe.world();
+        let rank = usize::try_from(world.rank()).expect("MPI ranks are non-negative");
+        let size = usize::try_from(world.size()).expect("MPI world sizes are positive");
+        let collective = MpiCollective {
+            world,
+            rank,
+            size,
+            gathered_f32: Vec::new(),
+            gathered_f64: Vec::new(),
+        };
+        let session = MpiSession {
+            _universe: universe,
+            _here: std::marker::PhantomData,
+        };
+        Ok((session, collective))
+    }
+}
+
+/// The ranks of `MPI_COMM_WORLD` as the workers of one run (from [`MpiSession::init`]).
 pub struct MpiCollective {
     world: SimpleCommunicator,
     rank: usize,
@@ -64,9 +109,14 @@ pub struct MpiCollective {
     gathered_f32: Vec<f32>,
     /// Scratch for gathered `f64` buffers.
     gathered_f64: Vec<f64>,
-    /// Kept last: dropping it calls `MPI_Finalize`, after `world` is gone.
-    _universe: Universe,
 }
+
+// SAFETY: the communicator is a handle that MPI lets any thread use once MPI runs with
+// `MPI_THREAD_SERIALIZED` (checked in `MpiSession::init`), as long as no two threads call MPI
+// at once; every MPI call here takes `&mut self` or happens in a `&self` method that is not
+// shared across threads (`MpiCollective` is not `Sync`), and there is one `MpiCollective`
+// per process.
+unsafe impl Send for MpiCollective {}
 
 impl std::fmt::Debug for MpiCollective {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -78,27 +128,6 @@ impl std::fmt::Debug for MpiCollective {
 }
 
 impl MpiCollective {
-    /// Initialises MPI (`MPI_Init_thread` with `MPI_THREAD_SERIALIZED`) and takes
-    /// `MPI_COMM_WORLD`. Run outside a launcher, this is a world of one rank.
-    pub fn init() -> Result<Self, MpiError> {
-        let (universe, provided) = ::mpi::initialize_with_threading(Threading::Serialized)
-            .ok_or(MpiError::AlreadyInitialised)?;
-        if matches!(provided, Threading::Single | Threading::Funneled) {
-            return Err(MpiError::ThreadSupport { provided });
-        }
-        let world = universe.world();
-        let rank = usize::try_from(world.rank()).expect("MPI ranks are non-negative");
-        let size = usize::try_from(world.size()).expect("MPI world sizes are positive");
-        Ok(MpiCollective {
-            world,
-            rank,
-            size,
-            gathered_f32: Vec::new(),
-            gathered_f64: Vec::new(),
-            _universe: universe,
-        })
-    }
-
     /// The name of the machine this rank runs on (`MPI_Get_processor_name`).
     pub fn processor_name(&self) -> String {
         ::mpi::environment::processor_name().unwrap_or_else(|_| "unknown".to_string())

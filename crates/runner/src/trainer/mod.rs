@@ -21,7 +21,7 @@ use herd_buffers::{
     relabelled_transitions,
 };
 use herd_core::{Batch, Env, Episode, GoalReward};
-use herd_learner::{BehaviourCloning, Normalizer, SupervisedCritic, TensorData};
+use herd_learner::{BehaviourCloning, Normalizer, SupervisedCritic};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -265,8 +265,15 @@ impl Trainer {
             self.config.training.batch_size,
             self.config.training.n_batches,
         );
-        let ready = self.source.len_transitions() >= batch_size
+        let mut ready = self.source.len_transitions() >= batch_size
             && self.counters.env_steps >= self.config.exploration.warmup_steps;
+        if self.collective.size() > 1 {
+            // Episodes that end early make the workers' step counts differ; they must still
+            // all update or all skip, since every update is a collective call.
+            let mut votes = [f64::from(u8::from(ready))];
+            self.collective.sum_f64(&mut votes);
+            ready = votes[0] == self.collective.size() as f64;
+        }
         if !ready {
             return Ok(());
         }
@@ -541,11 +548,7 @@ fn broadcast_parameters(
     collective: &mut dyn Collective,
 ) -> Result<(), RunError> {
     let mut tensors = agent.export_tensors();
-    for tensor in tensors.values_mut() {
-        if let TensorData::F32(values) = &mut tensor.data {
-            collective.broadcast_f32(values);
-        }
-    }
+    crate::collective::broadcast_tensors(collective, &mut tensors);
     agent.import_tensors(&tensors)?;
     Ok(())
 }
