@@ -45,6 +45,7 @@ pub enum Role {
     /// This process trains: alone, or as one rank of an MPI job.
     Train(Box<dyn Collective>, Session),
     /// This process launched `mpirun`, which has finished successfully.
+    #[cfg_attr(not(feature = "mpi"), allow(dead_code))]
     Launched,
 }
 
@@ -132,6 +133,7 @@ pub fn in_rank_order(
 }
 
 /// Whether this process runs as root (Open MPI's `mpirun` refuses root without a flag).
+#[cfg(feature = "mpi")]
 fn running_as_root() -> bool {
     #[cfg(unix)]
     {
@@ -146,6 +148,7 @@ fn running_as_root() -> bool {
 }
 
 /// The `mpirun` command line that starts `n` ranks of `exe` with `args` on this machine.
+#[cfg(any(feature = "mpi", test))]
 fn mpirun_command(
     n: usize,
     open_mpi: bool,

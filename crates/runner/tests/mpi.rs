@@ -10,7 +10,7 @@
 //!   writes the same bytes again.
 //! * `gradient`: the gradient averaged over two ranks' half-batches equals the gradient of
 //!   one process on the whole batch.
-//! * `sums`: `sum_f64` and `agree` on success.
+//! * `sums`: `sum_f64`, `average` of a short buffer and `agree` on success.
 //! * `fail`: a rank that reports an error stops both, and both name it.
 //! * `die`: a rank that exits without a word does not leave the other waiting.
 
@@ -107,7 +107,7 @@ fn worker(scenario: &str, out: &Path) -> Result<(), String> {
 
 fn run_scenario(mpi: &mut MpiCollective, scenario: &str, out: &Path) -> Result<(), String> {
     let rank = mpi.rank();
-    if mpi.size() != 2 {
+    if mpi.size() != 2 && scenario != "sums" {
         return Err(format!("expected 2 ranks, got {}", mpi.size()));
     }
     match scenario {
@@ -182,10 +182,25 @@ fn run_scenario(mpi: &mut MpiCollective, scenario: &str, out: &Path) -> Result<(
             println!("rank {rank}: gradient ok");
         }
         "sums" => {
+            // Any number of ranks (the launcher runs 2); 3 values, so slices are padded.
+            let n = mpi.size() as f64;
             let mut v = vec![rank as f64 + 0.5, 10.0 * rank as f64, 1e-17];
             mpi.sum_f64(&mut v);
-            if v != [2.0, 10.0, 2e-17] {
-                return Err(format!("sum_f64 gave {v:?}"));
+            let expected = [n * n / 2.0, 5.0 * n * (n - 1.0), n * 1e-17];
+            if v.iter()
+                .zip(&expected)
+                .any(|(a, b)| (a - b).abs() > 1e-12 * b.abs())
+            {
+                return Err(format!("sum_f64 gave {v:?}, expected {expected:?}"));
+            }
+            let mut g: Vec<f32> = (0..7).map(|i| (i * (rank + 1)) as f32).collect();
+            use herd_learner::GradientSync;
+            mpi.average(&mut g);
+            let mean_factor = (n + 1.0) / 2.0;
+            for (i, x) in g.iter().enumerate() {
+                if (*x as f64 - i as f64 * mean_factor).abs() > 1e-5 {
+                    return Err(format!("average gave {g:?}"));
+                }
             }
             mpi.agree(Ok(()))
                 .map_err(|e| format!("agree on success: {e}"))?;

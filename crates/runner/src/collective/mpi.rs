@@ -5,14 +5,15 @@
 //! implementation (it depends on the algorithm it picks for the message size and the number
 //! of ranks), and floating-point addition is not associative, so an `MPI_Allreduce` of sums
 //! need not give the same bits from one layout to the next, nor, for some algorithms, on
-//! every rank. This module therefore does not reduce inside MPI: every sum is an
-//! `MPI_Allgather` of the ranks' buffers followed by a sum in rank order (0, 1, …, N − 1) in
-//! `f64`, computed by every rank on the same gathered bytes. The result is the same on every
-//! rank and from run to run for a given number of ranks, whatever the MPI implementation,
-//! the network or the placement of the ranks. The price is bandwidth: every rank receives
-//! N buffers instead of one reduced buffer, which is what a single machine's shared memory
-//! or a fast network affords for the networks of the HER reference (about 0.6 MB of
-//! gradients per network) up to a few dozen ranks.
+//! every rank. This module therefore does not reduce inside MPI. A sum over ranks is a
+//! reduce-scatter done by hand followed by an allgather: the buffer is cut into one slice
+//! per rank, an `MPI_Alltoall` hands every rank its slice of every rank's buffer, each rank
+//! adds its slice's values in rank order (0, 1, …, N − 1) in `f64`, and an `MPI_Allgather`
+//! gives every rank every summed slice. Each value is added by one rank in one fixed order,
+//! so the result is the same on every rank and from run to run for a given number of ranks,
+//! whatever the MPI implementation, the network or the placement of the ranks. Every rank
+//! sends and receives about twice the buffer, as a ring allreduce does, so the cost per rank
+//! stays flat as ranks are added (latency aside).
 //!
 //! **Threads.** MPI is initialised with `MPI_THREAD_SERIALIZED`: the training loop calls the
 //! collective from inside its rayon pool (not necessarily the main thread), never from two
@@ -89,8 +90,8 @@ impl MpiSession {
             world,
             rank,
             size,
-            gathered_f32: Vec::new(),
-            gathered_f64: Vec::new(),
+            scratch_f32: Scratch::default(),
+            scratch_f64: Scratch::default(),
         };
         let session = MpiSession {
             _universe: universe,
@@ -105,10 +106,10 @@ pub struct MpiCollective {
     world: SimpleCommunicator,
     rank: usize,
     size: usize,
-    /// Scratch for gathered `f32` buffers (grown to the largest `size × len` once).
-    gathered_f32: Vec<f32>,
-    /// Scratch for gathered `f64` buffers.
-    gathered_f64: Vec<f64>,
+    /// Scratch of the `f32` sums (gradients).
+    scratch_f32: Scratch<f32>,
+    /// Scratch of the `f64` sums (normaliser sums, test figures).
+    scratch_f64: Scratch<f64>,
 }
 
 // SAFETY: the communicator is a handle that MPI lets any thread use once MPI runs with
@@ -145,22 +146,75 @@ impl MpiCollective {
     }
 }
 
-/// Gathers `values` of every rank into `scratch` (rank-major) and returns it.
-fn gather<'s, T>(
+/// A value type the rank-order sums handle (accumulated in `f64`).
+trait Summable: ::mpi::datatype::Equivalence + Copy + Default {
+    fn to_f64(self) -> f64;
+    fn from_f64(x: f64) -> Self;
+}
+
+impl Summable for f32 {
+    fn to_f64(self) -> f64 {
+        f64::from(self)
+    }
+    fn from_f64(x: f64) -> Self {
+        x as f32
+    }
+}
+
+impl Summable for f64 {
+    fn to_f64(self) -> f64 {
+        self
+    }
+    fn from_f64(x: f64) -> Self {
+        x
+    }
+}
+
+/// Scratch buffers of the rank-order sums (grown once to the largest buffer).
+#[derive(Default)]
+struct Scratch<T> {
+    send: Vec<T>,
+    recv: Vec<T>,
+    mine: Vec<T>,
+    all: Vec<T>,
+}
+
+/// Replaces `values` by `scale ×` their sum over ranks, each value added in rank order by
+/// the rank that owns its slice (see the module header).
+fn sum_in_rank_order<T: Summable>(
     world: &SimpleCommunicator,
     size: usize,
-    values: &[T],
-    scratch: &'s mut Vec<T>,
-) -> &'s [T]
-where
-    T: ::mpi::datatype::Equivalence + Copy + Default,
-{
-    let total = values.len() * size;
-    if scratch.len() < total {
-        scratch.resize(total, T::default());
+    values: &mut [T],
+    scale: f64,
+    scratch: &mut Scratch<T>,
+) {
+    let n = values.len();
+    let chunk = n.div_ceil(size).max(1);
+    let padded = chunk * size;
+    for buffer in [&mut scratch.send, &mut scratch.recv, &mut scratch.all] {
+        if buffer.len() < padded {
+            buffer.resize(padded, T::default());
+        }
     }
-    world.all_gather_into(values, &mut scratch[..total]);
-    &scratch[..total]
+    if scratch.mine.len() < chunk {
+        scratch.mine.resize(chunk, T::default());
+    }
+    let send = &mut scratch.send[..padded];
+    send[..n].copy_from_slice(values);
+    send[n..].fill(T::default());
+    // recv[r · chunk + i] = element `rank · chunk + i` of rank r's buffer.
+    world.all_to_all_into(&send[..], &mut scratch.recv[..padded]);
+    let recv = &scratch.recv[..padded];
+    let mine = &mut scratch.mine[..chunk];
+    for (i, m) in mine.iter_mut().enumerate() {
+        let mut sum = 0.0f64;
+        for r in 0..size {
+            sum += recv[r * chunk + i].to_f64();
+        }
+        *m = T::from_f64(sum * scale);
+    }
+    world.all_gather_into(&mine[..], &mut scratch.all[..padded]);
+    values.copy_from_slice(&scratch.all[..n]);
 }
 
 impl GradientSync for MpiCollective {
@@ -169,16 +223,14 @@ impl GradientSync for MpiCollective {
         if self.size == 1 {
             return;
         }
-        let n = gradients.len();
-        let all = gather(&self.world, self.size, gradients, &mut self.gathered_f32);
-        let inv = 1.0 / self.size as f64;
-        for (i, g) in gradients.iter_mut().enumerate() {
-            let mut sum = 0.0f64;
-            for r in 0..self.size {
-                sum += all[r * n + i] as f64;
-            }
-            *g = (sum * inv) as f32;
-        }
+        let scale = 1.0 / self.size as f64;
+        sum_in_rank_order(
+            &self.world,
+            self.size,
+            gradients,
+            scale,
+            &mut self.scratch_f32,
+        );
     }
 }
 
@@ -196,15 +248,7 @@ impl Collective for MpiCollective {
         if self.size == 1 {
             return;
         }
-        let n = values.len();
-        let all = gather(&self.world, self.size, values, &mut self.gathered_f64);
-        for (i, v) in values.iter_mut().enumerate() {
-            let mut sum = 0.0f64;
-            for r in 0..self.size {
-                sum += all[r * n + i];
-            }
-            *v = sum;
-        }
+        sum_in_rank_order(&self.world, self.size, values, 1.0, &mut self.scratch_f64);
     }
 
     fn broadcast_f32(&mut self, values: &mut [f32]) {
