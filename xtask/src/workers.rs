@@ -19,8 +19,6 @@
 //! exits with a non-zero status (or without finalising MPI) and names it; the launcher then
 //! exits non-zero.
 
-use std::process::Command;
-
 use anyhow::{Context, Result, bail};
 use herd_runner::collective::{Collective, SingleProcess};
 
@@ -156,8 +154,8 @@ fn mpirun_command(
     cores: usize,
     exe: &std::path::Path,
     args: &[String],
-) -> Command {
-    let mut cmd = Command::new("mpirun");
+) -> std::process::Command {
+    let mut cmd = std::process::Command::new("mpirun");
     if open_mpi {
         if n > cores {
             cmd.arg("--oversubscribe");
@@ -173,7 +171,7 @@ fn mpirun_command(
 
 #[cfg(feature = "mpi")]
 fn launch(n: usize, threads: usize, args: &[String]) -> Result<Role> {
-    let version = Command::new("mpirun")
+    let version = std::process::Command::new("mpirun")
         .arg("--version")
         .output()
         .context("--workers runs `mpirun`, which is not on PATH (install Open MPI or MPICH)")?;
@@ -206,7 +204,7 @@ fn launch(n: usize, _threads: usize, _args: &[String]) -> Result<Role> {
 mod tests {
     use super::*;
 
-    fn words(cmd: &Command) -> Vec<String> {
+    fn words(cmd: &std::process::Command) -> Vec<String> {
         cmd.get_args()
             .map(|a| a.to_string_lossy().into_owned())
             .collect()

@@ -268,10 +268,7 @@ impl Collective for MpiCollective {
     /// One allgather of a status word per rank (−1: fine, else the length of its message),
     /// then a broadcast of the first failing rank's message from that rank.
     fn agree(&mut self, outcome: Result<(), String>) -> Result<(), RankFailure> {
-        let mut message = match outcome {
-            Ok(()) => None,
-            Err(m) => Some(m),
-        };
+        let mut message = outcome.err();
         if let Some(m) = &mut message {
             truncate_at_char(m, MAX_MESSAGE_BYTES);
         }
