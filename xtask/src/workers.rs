@@ -9,7 +9,9 @@
 //!   and exits as the job did. With Open MPI it adds `--oversubscribe` when N exceeds the
 //!   cores (Open MPI refuses more ranks than cores otherwise), `--allow-run-as-root` when run
 //!   as root (Open MPI refuses root otherwise) and `--bind-to none` (Open MPI binds each rank
-//!   to one core by default, which would put all of a rank's threads on that core).
+//!   to one core by default, which would put all of a rank's threads on that core), and sets
+//!   `OMPI_MCA_mpi_yield_when_idle=1` unless it is set (waiting ranks yield their core
+//!   instead of spinning, which matters on a machine shared with other work).
 //! * **Rank** (under `mpirun`, started by the launcher or by a user with a hostfile): it joins
 //!   `MPI_COMM_WORLD` through [`MpiCollective`]; `--workers`, if given, must equal the world
 //!   size. The launcher is recognised by the variables it sets (`OMPI_COMM_WORLD_SIZE` for
@@ -145,6 +147,10 @@ fn running_as_root() -> bool {
     }
 }
 
+/// Open MPI's switch that makes waiting ranks yield the processor.
+#[cfg(any(feature = "mpi", test))]
+const YIELD_VAR: &str = "OMPI_MCA_mpi_yield_when_idle";
+
 /// The `mpirun` command line that starts `n` ranks of `exe` with `args` on this machine.
 #[cfg(any(feature = "mpi", test))]
 fn mpirun_command(
@@ -164,6 +170,12 @@ fn mpirun_command(
             cmd.arg("--allow-run-as-root");
         }
         cmd.args(["--bind-to", "none"]);
+        // A rank waiting for the others gives its core away instead of spinning: on a
+        // machine shared with other work, spinning ranks made a 2-rank epoch 3× slower.
+        // The user's own setting wins.
+        if std::env::var_os(YIELD_VAR).is_none() {
+            cmd.env(YIELD_VAR, "1");
+        }
     }
     cmd.arg("-n").arg(n.to_string()).arg(exe).args(args);
     cmd
@@ -230,6 +242,10 @@ mod tests {
                 "4"
             ]
         );
+        let yields = mpirun_command(4, true, true, 2, exe, &args)
+            .get_envs()
+            .any(|(k, v)| k == YIELD_VAR && v.is_some_and(|v| v == "1"));
+        assert_eq!(yields, std::env::var_os(YIELD_VAR).is_none());
         let w = words(&mpirun_command(2, true, false, 2, exe, &args));
         assert!(!w.contains(&"--oversubscribe".to_string()));
         assert!(!w.contains(&"--allow-run-as-root".to_string()));
