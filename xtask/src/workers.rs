@@ -191,8 +191,8 @@ fn launch(n: usize, threads: usize, args: &[String]) -> Result<Role> {
     let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
     if n * threads > cores {
         eprintln!(
-            "note: {n} workers × {threads} threads on {cores} cores: oversubscribed, \
-             expect less than {n}× the speed"
+            "note: {n} workers with {threads} thread(s) each on {cores} cores: \
+             oversubscribed, the ranks share the cores"
         );
     }
     let exe = std::env::current_exe().context("locating this executable for mpirun")?;
