@@ -10,8 +10,9 @@
 //! `anyhow` and `clap`. Ctrl-C or SIGTERM stops `train` after its current cycle with its state
 //! saved (exit 130, the resume command printed); a second one exits at once. Commands that
 //! write refuse an existing target unless `--overwrite` and never write over their input; a
-//! closed standard output ends the process quietly (SIGPIPE). Limitations: one process; other
-//! commands stop at once on Ctrl-C (their files are written atomically).
+//! closed standard output ends the process quietly (SIGPIPE). Limitations: several processes
+//! only through MPI (`train --workers N`, feature `mpi`: see `workers`); other commands stop
+//! at once on Ctrl-C (their files are written atomically).
 
 mod bench;
 mod eval;
@@ -22,6 +23,7 @@ mod output;
 mod report;
 mod signals;
 mod train;
+mod workers;
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};

@@ -11,6 +11,8 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use herd_runner::RunError;
 use herd_runner::train::{Hook, RunOptions};
 
+use crate::workers;
+
 /// Arguments of `cargo xtask train`.
 #[derive(Args)]
 pub struct TrainArgs {
@@ -44,6 +46,10 @@ pub struct TrainArgs {
     /// Print one JSON summary line at the end.
     #[arg(long)]
     json: bool,
+    /// Data-parallel workers: run `mpirun -n N` of this command on this machine (feature
+    /// `mpi`; under an MPI launcher, the job's size). Use `--threads 1` per worker.
+    #[arg(long)]
+    workers: Option<usize>,
 }
 
 /// The experiment of the default job.
@@ -143,6 +149,7 @@ pub fn run(args: TrainArgs, stop: Arc<AtomicBool>) -> Result<()> {
         epochs,
         threads,
         json,
+        workers,
     } = args;
     let default_job = config.is_none() && resume.is_none();
     let config = match (&config, &resume) {
@@ -161,7 +168,19 @@ pub fn run(args: TrainArgs, stop: Arc<AtomicBool>) -> Result<()> {
         anyhow::ensure!(threads > 0, "--threads must be positive");
         cfg.training.threads = threads;
     }
-    ensure_demos(&cfg, json)?;
+    let argv: Vec<String> = std::env::args().skip(1).collect();
+    let (mut collective, _session) = match workers::start(workers, cfg.training.threads, &argv)? {
+        workers::Role::Launched => return Ok(()),
+        workers::Role::Train(collective, session) => (collective, session),
+    };
+    let (rank, size) = (collective.rank(), collective.size());
+    anyhow::ensure!(
+        resume.is_none() || size == 1,
+        "--resume continues a run of one process; resuming data-parallel workers is not supported yet"
+    );
+    // Rank 0 alone prints (and draws the progress bar).
+    let json = json || rank != 0;
+    workers::in_rank_order(collective.as_mut(), || ensure_demos(&cfg, json))?;
     let run_dir = resume
         .clone()
         .or(run_dir)
@@ -177,26 +196,35 @@ pub fn run(args: TrainArgs, stop: Arc<AtomicBool>) -> Result<()> {
     };
     let result = match &resume {
         Some(dir) => herd_runner::train::resume(&cfg, dir, &options),
-        None => herd_runner::train::train(&cfg, &run_dir, &options),
+        None => herd_runner::train::train_workers(&cfg, &run_dir, &options, collective),
     };
-    let summary = match result {
+    let trained = match result {
         Err(RunError::Interrupted {
             epoch,
             cycle,
             state,
         }) => {
-            eprintln!(
-                "stopped after epoch {epoch} cycle {cycle}; state saved in {}",
-                state.display()
-            );
-            println!(
-                "resume with: cargo xtask train --resume {}",
-                run_dir.display()
-            );
+            if rank == 0 {
+                eprintln!(
+                    "stopped after epoch {epoch} cycle {cycle}; state saved in {}",
+                    state.display()
+                );
+                println!(
+                    "resume with: cargo xtask train --resume {}",
+                    run_dir.display()
+                );
+            }
             std::process::exit(130);
         }
-        other => other.with_context(|| format!("training {}", config.display()))?,
+        other => other.with_context(|| format!("training {}", config.display())),
     };
+    let summary = match size {
+        1 => trained?,
+        _ => trained.with_context(|| format!("rank {rank} of {size}"))?,
+    };
+    if rank != 0 {
+        return Ok(());
+    }
     if json && !default_job {
         println!("{}", serde_json::to_string(&summary)?);
     } else if !json {

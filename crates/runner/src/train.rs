@@ -1,5 +1,5 @@
 //! The public entry of training: [`train`] runs a [`Trainer`] in one process on a thread pool
-//! of `training.threads` threads. The loop itself lives in [`crate::trainer`].
+//! of `training.threads` threads, [`train_workers`] the same as one of several workers. The loop itself lives in [`crate::trainer`].
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -12,6 +12,7 @@ use serde::Serialize;
 use crate::RunError;
 use crate::agent::Explorer;
 use crate::checkpoint::{self, FileWriter};
+use crate::collective::{Collective, SingleProcess};
 use crate::config::{Strategy, TrainConfig};
 use crate::envs::{RunEnv, WORKER_SEED_STRIDE};
 use crate::rollout::Rollouts;
@@ -179,38 +180,52 @@ pub fn train(
     run_dir: &Path,
     options: &RunOptions,
 ) -> Result<TrainSummary, RunError> {
-    let existing = run_files(run_dir)?;
-    if !existing.is_empty() {
-        if !options.overwrite {
-            let names: Vec<String> = existing
-                .iter()
-                .take(3)
-                .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
-                .collect();
-            return Err(RunError::RunExists {
-                run_dir: run_dir.to_path_buf(),
-                found: names.join(", "),
-            });
+    train_workers(config, run_dir, options, Box::new(SingleProcess))
+}
+
+/// [`train`] as the worker `collective.rank()` of `collective.size()` data-parallel workers
+/// (every worker calls it with the same config); rank 0 alone checks, creates and writes
+/// `run_dir` (each rank writes its own state file there, see [`crate::trainer`]).
+pub fn train_workers(
+    config: &TrainConfig,
+    run_dir: &Path,
+    options: &RunOptions,
+    collective: Box<dyn Collective>,
+) -> Result<TrainSummary, RunError> {
+    if collective.rank() == 0 {
+        let existing = run_files(run_dir)?;
+        if !existing.is_empty() {
+            if !options.overwrite {
+                let names: Vec<String> = existing
+                    .iter()
+                    .take(3)
+                    .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
+                    .collect();
+                return Err(RunError::RunExists {
+                    run_dir: run_dir.to_path_buf(),
+                    found: names.join(", "),
+                });
+            }
+            for file in &existing {
+                std::fs::remove_file(file).map_err(|e| RunError::Io {
+                    path: file.clone(),
+                    message: e.to_string(),
+                })?;
+            }
         }
-        for file in &existing {
-            std::fs::remove_file(file).map_err(|e| RunError::Io {
-                path: file.clone(),
-                message: e.to_string(),
-            })?;
-        }
+        std::fs::create_dir_all(run_dir).map_err(|e| RunError::Io {
+            path: run_dir.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        checkpoint::write_atomic_with(
+            &run_dir.join("config.toml"),
+            config.to_toml().as_bytes(),
+            &options.writer,
+            &|| {},
+        )?;
     }
-    std::fs::create_dir_all(run_dir).map_err(|e| RunError::Io {
-        path: run_dir.to_path_buf(),
-        message: e.to_string(),
-    })?;
-    checkpoint::write_atomic_with(
-        &run_dir.join("config.toml"),
-        config.to_toml().as_bytes(),
-        &options.writer,
-        &|| {},
-    )?;
     thread_pool(config)?.install(|| {
-        let mut trainer = Trainer::single(config, run_dir, options)?;
+        let mut trainer = Trainer::new(config, run_dir, options, collective)?;
         trainer.write_state()?;
         trainer.run()
     })
