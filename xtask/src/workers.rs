@@ -13,7 +13,7 @@
 //!   `OMPI_MCA_mpi_yield_when_idle=1` unless it is set (waiting ranks yield their core
 //!   instead of spinning, which matters on a machine shared with other work).
 //! * **Rank** (under `mpirun`, started by the launcher or by a user with a hostfile): it joins
-//!   `MPI_COMM_WORLD` through [`MpiCollective`]; `--workers`, if given, must equal the world
+//!   `MPI_COMM_WORLD` through `MpiCollective`; `--workers`, if given, must equal the world
 //!   size. The launcher is recognised by the variables it sets (`OMPI_COMM_WORLD_SIZE` for
 //!   Open MPI, `PMI_SIZE` for MPICH's Hydra and Slurm's PMI).
 //!

@@ -1,3 +1,6 @@
+//! One environment of any herd task behind the checks Python needs (action length, finiteness,
+//! range, integer indices), with batched `compute_reward` and `rgb_array` frames.
+
 use std::path::PathBuf;
 
 use herd_core::{ActionSpace, Env, EnvSpec, GoalObs, GoalReward, Step};

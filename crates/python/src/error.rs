@@ -1,3 +1,5 @@
+//! The errors of the Python package's Rust core; the bindings map them to Python exceptions.
+
 use std::path::PathBuf;
 
 use thiserror::Error;

@@ -1,3 +1,6 @@
+//! N environments stepped on a rayon pool of explicit size, with Gymnasium 1.x next-step
+//! autoreset; results do not depend on the thread count.
+
 use rayon::prelude::*;
 
 use crate::{EnvError, EnvOptions, HerdEnv};

@@ -5,7 +5,7 @@
 //! Every worker calls the same operations in the same order with buffers of the same
 //! length; an implementation may rely on that (MPI collectives do).
 //!
-//! With the `mpi` feature, [`mpi::MpiCollective`] (from [`mpi::MpiSession`]) makes the ranks of an MPI job the workers.
+//! With the `mpi` feature, `mpi::MpiCollective` (from `mpi::MpiSession`) makes the ranks of an MPI job the workers.
 
 use herd_learner::{GradientSync, TensorData, TensorMap};
 

@@ -401,7 +401,7 @@ pub struct Training {
     /// 1..=100,000.
     #[serde(default = "default_save_every")]
     pub save_every: usize,
-    /// The resume state (`state.herd`) is written every `state_every` epochs [1]; 0 writes
+    /// The resume state (`state.herd`) is written every `state_every` epochs \[1\]; 0 writes
     /// it only at the start and when the run is stopped.
     #[serde(default = "one")]
     pub state_every: usize,

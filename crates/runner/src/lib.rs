@@ -20,7 +20,7 @@
 //!   the metric at fixed epochs (mean ± std, min–max), first epoch reaching a threshold.
 //!
 //! * [`collective`] — what the workers of a data-parallel run exchange; with the `mpi`
-//!   feature, [`collective::mpi::MpiCollective`] makes the ranks of an MPI job the workers.
+//!   feature, `collective::mpi::MpiCollective` makes the ranks of an MPI job the workers.
 //!
 //! It may depend on every library crate of herd (herd-demos for the arm's scene drawing); nothing depends on it but xtask and the
 //! workspace tests. Limitations: workers are MPI ranks only (no other transport); the default

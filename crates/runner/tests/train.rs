@@ -573,13 +573,13 @@ fn zero_test_rollouts_report_no_data_and_choose_no_best() {
             .iter()
             .all(|v| v.is_nan())
     );
-    assert!(
-        checkpoint::load(&run.join("latest.safetensors"))
-            .unwrap()
-            .meta
-            .test_success
-            .is_none()
-    );
+    // Such a run can only be made by building the config in code: config files refuse
+    // `n_test_rollouts = 0` (it is bounded to 1..), and so does loading its checkpoint.
+    let refused = checkpoint::load(&run.join("latest.safetensors"))
+        .err()
+        .expect("a checkpoint of a config out of bounds is refused")
+        .to_string();
+    assert!(refused.contains("n_test_rollouts"), "{refused}");
 }
 
 /// A checkpoint's relative robot path that does not resolve says it came from the checkpoint.
