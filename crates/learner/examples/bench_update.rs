@@ -1,10 +1,11 @@
-//! Quick look at the DDPG update speed:
+//! Quick look at how the DDPG update's batch is best cut into shards:
 //! `cargo run --release -p herd-learner --features bench --example bench_update -- [runs] [seconds] [batches…]`.
-//! Every run measures, interleaved, each batch size on one thread and on two threads with the
-//! batch split between them whatever its size; it prints the medians.
+//! Every run measures, interleaved, each batch size on one thread and on two threads (split
+//! between the threads whatever its size), each with shards of at most 128, 256 or 512 rows
+//! and uncapped (one shard per thread); it prints the medians.
 use std::time::Duration;
 
-use herd_learner::bench::ddpg_updates_split;
+use herd_learner::bench::ddpg_updates_shards;
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -27,31 +28,42 @@ fn main() {
             .unwrap()
     };
     let (one, two) = (pool(1), pool(2));
-    // (label, pool, threads, smallest shard)
-    let modes = [
-        ("1 thread", &one, 1, usize::MAX),
-        ("2 threads, split", &two, 2, 1),
-    ];
+    let caps = [usize::MAX, 512, 256, 128];
+    // (threads, pool, smallest shard, largest shard)
+    let modes: Vec<_> = [(1, &one, usize::MAX), (2, &two, 1)]
+        .into_iter()
+        .flat_map(|(t, p, min)| caps.iter().map(move |&max| (t, p, min, max)))
+        .collect();
+    let label = |t: usize, max: usize| {
+        let cap = if max == usize::MAX {
+            "uncapped".to_string()
+        } else {
+            format!("≤ {max} rows")
+        };
+        format!("{t} thread(s), shards {cap}")
+    };
     let mut rates = vec![vec![Vec::new(); modes.len()]; batches.len()];
     for run in 0..runs {
         for (b, &batch) in batches.iter().enumerate() {
-            for (m, (label, pool, threads, min)) in modes.iter().enumerate() {
-                let r = pool.install(|| ddpg_updates_split(batch, *threads, *min, time));
+            for (m, (threads, pool, min, max)) in modes.iter().enumerate() {
+                let r = pool.install(|| ddpg_updates_shards(batch, *threads, *min, *max, time));
                 println!(
-                    "run {run} batch {batch:5} {label:17}: {:7.1} updates/s, {:5.1} GFLOP/s",
-                    r.updates_per_s, r.gflops
+                    "run {run} batch {batch:5} {:32}: {:7.1} updates/s, {:5.1} GFLOP/s",
+                    label(*threads, *max),
+                    r.updates_per_s,
+                    r.gflops
                 );
                 rates[b][m].push(r.updates_per_s);
             }
         }
     }
     for (b, batch) in batches.iter().enumerate() {
-        let med: Vec<f64> = rates[b].iter().map(|r| median(r.clone())).collect();
-        println!(
-            "batch {batch:5}: 1 thread {:7.1}, 2 threads split {:7.1} updates/s ({:.2}x)",
-            med[0],
-            med[1],
-            med[1] / med[0]
-        );
+        for (m, (threads, _, _, max)) in modes.iter().enumerate() {
+            println!(
+                "batch {batch:5} {:32}: {:7.1} updates/s (median of {runs})",
+                label(*threads, *max),
+                median(rates[b][m].clone())
+            );
+        }
     }
 }

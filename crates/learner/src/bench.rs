@@ -55,11 +55,30 @@ pub fn ddpg_updates_split(
     min_shard_rows: usize,
     min_time: Duration,
 ) -> UpdateBench {
+    ddpg_updates_shards(
+        batch,
+        threads,
+        min_shard_rows,
+        crate::ddpg::MAX_SHARD_ROWS,
+        min_time,
+    )
+}
+
+/// [`ddpg_updates_split`] with shards also capped at `max_shard_rows` rows (see
+/// [`Ddpg::set_max_shard_rows`]; `usize::MAX` cuts the batch only between the threads).
+pub fn ddpg_updates_shards(
+    batch: usize,
+    threads: usize,
+    min_shard_rows: usize,
+    max_shard_rows: usize,
+    min_time: Duration,
+) -> UpdateBench {
     let mut config = DdpgConfig::reference(25, 3, 4, 50);
     config.batch_capacity = batch;
     config.threads = threads;
     let mut ddpg = Ddpg::new(config).expect("reference config is valid");
     ddpg.set_min_shard_rows(min_shard_rows);
+    ddpg.set_max_shard_rows(max_shard_rows);
     let b = fetch_batch(batch, 1);
     for _ in 0..3 {
         ddpg.update(&b, false).expect("finite");

@@ -235,6 +235,13 @@ struct Critic {
 /// whole batch is as fast (measured with `cargo xtask bench`, see `docs/speed.md`).
 pub const MIN_SHARD_ROWS: usize = 64;
 
+/// Rows per shard above which the batch is cut into more shards than threads, each thread
+/// running its shards one after the other: the matrix products of a 256-row block keep their
+/// operands in the core's caches and run faster per row than those of a 1,024-row block (on
+/// one thread, 109 against 93 GFLOP/s; `docs/speed.md`). Whether a shard count is reached
+/// by threads or by size, the result is the same up to float rounding.
+pub const MAX_SHARD_ROWS: usize = 256;
+
 /// Preallocated buffers of one shard of the update: a block of consecutive batch rows whose
 /// forward and backward passes one thread computes, into its own gradient buffers.
 #[derive(Debug, Clone)]
@@ -351,11 +358,13 @@ pub struct Ddpg {
     critics: Vec<Critic>,
     obs_norm: Normalizer,
     goal_norm: Normalizer,
-    /// One shard per thread (the first sized for the whole batch).
+    /// The shards of the largest batch (see [`Ddpg::shards_for`]), each sized for the most
+    /// rows it receives at any batch size up to the capacity.
     shards: Vec<Shard>,
     /// TD3 smoothing noise of the current update.
     noise: Vec<f32>,
     min_shard_rows: usize,
+    max_shard_rows: usize,
     act_ws: ActWorkspace,
     rng: ChaCha8Rng,
     updates: u64,
@@ -400,13 +409,6 @@ impl Ddpg {
             })
             .collect::<Vec<_>>();
         let critic_width = input + config.action_dim;
-        let shards = (0..config.threads)
-            .map(|i| {
-                // A shard after the first holds at most half of the batch.
-                let capacity = if i == 0 { cap } else { cap.div_ceil(2) };
-                Shard::new(&actor, &critics, capacity, input, config.action_dim)
-            })
-            .collect();
         let act_cap = 16;
         let act_ws = ActWorkspace {
             x: vec![0.0; act_cap * critic_width],
@@ -415,14 +417,14 @@ impl Ddpg {
             capacity: act_cap,
         };
 
-        Ok(Ddpg {
+        let mut ddpg = Ddpg {
             actor_target: actor.clone(),
             actor_adam: Adam::new(actor.n_params(), config.actor_lr),
             actor,
             critics,
             obs_norm: Normalizer::from_settings(config.observation_dim, &config.norm),
             goal_norm: Normalizer::from_settings(config.goal_dim, &config.norm),
-            shards,
+            shards: Vec::new(),
             noise: vec![
                 0.0;
                 if config.td3.is_some() {
@@ -432,11 +434,34 @@ impl Ddpg {
                 }
             ],
             min_shard_rows: MIN_SHARD_ROWS,
+            max_shard_rows: MAX_SHARD_ROWS,
             act_ws,
             rng,
             updates: 0,
             config,
-        })
+        };
+        ddpg.allocate_shards();
+        Ok(ddpg)
+    }
+
+    /// Allocates the shards' buffers for every batch size up to the capacity: as many shards
+    /// as the capacity is split into, each sized for the most rows [`Ddpg::shards_for`] ever
+    /// gives it.
+    fn allocate_shards(&mut self) {
+        let cap = self.config.batch_capacity;
+        let mut capacity = vec![0usize; self.shards_for(cap)];
+        for rows in 1..=cap {
+            let k = self.shards_for(rows);
+            let (base, extra) = (rows / k, rows % k);
+            for (i, c) in capacity.iter_mut().take(k).enumerate() {
+                *c = (*c).max(base + usize::from(i < extra));
+            }
+        }
+        let input = self.config.observation_dim + self.config.goal_dim;
+        self.shards = capacity
+            .into_iter()
+            .map(|c| Shard::new(&self.actor, &self.critics, c, input, self.config.action_dim))
+            .collect();
     }
 
     pub fn config(&self) -> &DdpgConfig {
@@ -509,16 +534,31 @@ impl Ddpg {
         Ok(rows)
     }
 
-    /// Number of shards (threads) an update of `rows` rows is split into: the configured
-    /// thread count, as long as every shard keeps at least [`MIN_SHARD_ROWS`] rows.
+    /// Number of shards (blocks of consecutive rows) an update of `rows` rows is split into.
+    /// Between threads: the configured thread count, as long as every shard keeps at least
+    /// [`MIN_SHARD_ROWS`] rows. By size: enough shards that none exceeds [`MAX_SHARD_ROWS`]
+    /// rows, rounded up to a multiple of the threads in use so that every thread gets as many.
+    /// The count depends on `rows` and the thread count only, so the result is bit-identical
+    /// from run to run.
     pub fn shards_for(&self, rows: usize) -> usize {
-        self.config.threads.min(rows / self.min_shard_rows).max(1)
+        let threads = self.config.threads.min(rows / self.min_shard_rows).max(1);
+        let by_size = rows.div_ceil(self.max_shard_rows).max(1);
+        by_size.div_ceil(threads) * threads
     }
 
     /// Changes the smallest shard from [`MIN_SHARD_ROWS`] (for benchmarks that measure where
     /// splitting starts to pay; any value gives the same result up to float rounding).
+    /// Reallocates the shards, so it is not for the training loop.
     pub fn set_min_shard_rows(&mut self, rows: usize) {
         self.min_shard_rows = rows.max(1);
+        self.allocate_shards();
+    }
+
+    /// Changes the largest shard from [`MAX_SHARD_ROWS`] (for benchmarks; any value gives the
+    /// same result up to float rounding). Reallocates the shards.
+    pub fn set_max_shard_rows(&mut self, rows: usize) {
+        self.max_shard_rows = rows.max(1);
+        self.allocate_shards();
     }
 
     /// Computes both losses and their gradients (left in the first shard's gradient buffers)

@@ -2,7 +2,7 @@
 //! allocation-free updates, NaN handling.
 
 use herd_core::Batch;
-use herd_learner::ddpg::MIN_SHARD_ROWS;
+use herd_learner::ddpg::{MAX_SHARD_ROWS, MIN_SHARD_ROWS};
 use herd_learner::ddpg::{ActorTerms, SupervisedTerms, actor_loss_output_grad, critic_loss};
 use herd_learner::{
     BehaviourCloning, Ddpg, DdpgConfig, Dqn, DqnConfig, LearnerError, NormSettings,
@@ -586,4 +586,49 @@ fn settings_round_trip_through_serde() {
     };
     let back: DqnConfig = serde_json::from_str(&serde_json::to_string(&dqn).unwrap()).unwrap();
     assert_eq!(back, dqn);
+}
+
+#[test]
+fn size_capped_shards_match_the_unsplit_update_and_repeat_bit_for_bit() {
+    // 2 × MAX_SHARD_ROWS + 3 rows: three shards on one thread (by size), four on two (by
+    // size, rounded up to a multiple of the threads).
+    let rows = 2 * MAX_SHARD_ROWS + 3;
+    let config = |threads| {
+        let mut c = split_config(threads);
+        c.batch_capacity = rows;
+        c
+    };
+    let batch = random_batch(rows, 40, &config(1), 23);
+    let mut whole = Ddpg::new(config(1)).unwrap();
+    whole.set_max_shard_rows(usize::MAX);
+    assert_eq!(whole.shards_for(rows), 1);
+    let w = whole.compute_gradients(&batch, true).unwrap();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    for (threads, shards) in [(1, 3), (2, 4)] {
+        let run = || {
+            let mut split = Ddpg::new(config(threads)).unwrap();
+            assert_eq!(split.shards_for(rows), shards);
+            let s = pool.install(|| split.compute_gradients(&batch, true).unwrap());
+            (split, s)
+        };
+        let (split, s) = run();
+        assert_close(
+            "critic gradient",
+            split.critic_gradient(),
+            whole.critic_gradient(),
+        );
+        assert_close(
+            "actor gradient",
+            split.actor_gradient(),
+            whole.actor_gradient(),
+        );
+        assert!((s.critic_loss - w.critic_loss).abs() <= 1e-5 * w.critic_loss.abs().max(1.0));
+        assert_eq!(s.q_filter_accept, w.q_filter_accept);
+        let (again, _) = run();
+        assert_eq!(split.critic_gradient(), again.critic_gradient());
+        assert_eq!(split.actor_gradient(), again.actor_gradient());
+    }
 }

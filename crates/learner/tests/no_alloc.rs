@@ -68,11 +68,12 @@ fn updates_do_not_allocate() {
 }
 
 fn check(threads: usize) {
-    for variant in 0..3 {
+    // 128 rows: two shards of 64 with two threads; 600 rows: three shards capped at
+    // MAX_SHARD_ROWS on one thread, four on two.
+    for (variant, rows) in (0..3).flat_map(|v| [(v, 128), (v, 600)]) {
         let mut config = DdpgConfig::reference(25, 3, 4, 50);
         config.hidden = vec![64, 64];
-        config.batch_capacity = 128;
-        // 128 rows: two shards of 64 with two threads.
+        config.batch_capacity = rows;
         config.threads = threads;
         match variant {
             1 => config.td3 = Some(Td3Options::default()),
@@ -91,7 +92,7 @@ fn check(threads: usize) {
             _ => {}
         }
         let mut ddpg = Ddpg::new(config).unwrap();
-        let b = batch(128);
+        let b = batch(rows);
         ddpg.update(&b, true).unwrap();
         // rayon's idle worker may allocate now and then on its own (its work-stealing
         // queues' memory reclamation); an allocation of the update would show in every window
