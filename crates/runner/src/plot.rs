@@ -254,10 +254,12 @@ pub fn overlay_runs(
     draw_picture(out_png, CHART_SIZE, title, &[panel])
 }
 
-/// The band of one group of runs: at every `x_column` value that some run logged (with a
-/// finite `metric`), the mean, min and max of `metric` over the runs that logged it there.
-/// Runs of different lengths therefore give a band that narrows to the runs still going.
-/// `out_png` only names the picture in errors.
+/// The band of one group of runs: for every logged row (the runs' `i`-th rows together), the
+/// mean, min and max of `metric` over the runs whose row has a finite `metric` and `x_column`,
+/// placed at the mean of their `x_column` values. On the epoch axis that is the band at each
+/// epoch; on an axis that differs from run to run (`wall_s`), the runs' rows are still paired
+/// by epoch rather than merged into one zigzag. Runs of different lengths give a band that
+/// narrows to the runs still going. `out_png` only names the picture in errors.
 pub fn band_over_runs(
     label: &str,
     runs: &[ProgressTable],
@@ -271,7 +273,8 @@ pub fn band_over_runs(
             what: format!("group `{label}` has no runs"),
         });
     }
-    let mut points: Vec<(f64, f64)> = Vec::new();
+    // (row, x, metric) of every finite point.
+    let mut points: Vec<(usize, f64, f64)> = Vec::new();
     for (i, table) in runs.iter().enumerate() {
         let run = format!("run {} of group `{label}`", i + 1);
         let x = required(table, x_column, out_png, &run)?;
@@ -279,10 +282,12 @@ pub fn band_over_runs(
         points.extend(
             x.into_iter()
                 .zip(y)
-                .filter(|(x, y)| x.is_finite() && y.is_finite()),
+                .enumerate()
+                .filter(|(_, (x, y))| x.is_finite() && y.is_finite())
+                .map(|(row, (x, y))| (row, x, y)),
         );
     }
-    points.sort_by(|a, b| a.0.total_cmp(&b.0));
+    points.sort_by_key(|p| p.0);
     let mut band = Band {
         label: label.to_string(),
         x: Vec::new(),
@@ -291,10 +296,10 @@ pub fn band_over_runs(
         high: Vec::new(),
     };
     for group in points.chunk_by(|a, b| a.0 == b.0) {
-        let values = group.iter().map(|p| p.1);
-        band.x.push(group[0].0);
-        band.mean
-            .push(values.clone().sum::<f64>() / group.len() as f64);
+        let n = group.len() as f64;
+        let values = group.iter().map(|p| p.2);
+        band.x.push(group.iter().map(|p| p.1).sum::<f64>() / n);
+        band.mean.push(values.clone().sum::<f64>() / n);
         band.low.push(values.clone().fold(f64::INFINITY, f64::min));
         band.high.push(values.fold(f64::NEG_INFINITY, f64::max));
     }
@@ -746,6 +751,19 @@ mod tests {
             err.to_string().contains("group `none` has no runs"),
             "{err}"
         );
+    }
+
+    #[test]
+    fn band_on_a_per_run_axis_pairs_rows_by_epoch() {
+        // Wall times differ between the runs: row i of each run is one point of the band,
+        // at the mean wall time, not one point per distinct wall time.
+        let a = ProgressTable::parse("epoch,wall_s,m\n0,10,0.2\n1,20,0.6\n").unwrap();
+        let b = ProgressTable::parse("epoch,wall_s,m\n0,12,0.4\n1,26,1.0\n").unwrap();
+        let band = band_over_runs("g", &[a, b], "m", "wall_s", Path::new("x.png")).unwrap();
+        assert_eq!(band.x, [11.0, 23.0]);
+        assert_eq!(band.low, [0.2, 0.6]);
+        assert_eq!(band.high, [0.4, 1.0]);
+        assert!((band.mean[0] - 0.3).abs() < 1e-12 && (band.mean[1] - 0.8).abs() < 1e-12);
     }
 
     #[test]
