@@ -27,7 +27,8 @@ pub struct TrainArgs {
     #[arg(long)]
     run_dir: Option<PathBuf>,
     /// Continue the run in this directory from its state (config read from it; --epochs may
-    /// change the number of epochs, any other change is refused naming the field).
+    /// change the number of epochs, any other change is refused naming the field; a run of
+    /// several workers needs the same --workers).
     #[arg(long, conflicts_with_all = ["run_dir", "overwrite", "init_from"])]
     resume: Option<PathBuf>,
     /// Replace the run in --run-dir: its files are removed first.
@@ -116,9 +117,11 @@ fn ensure_demos(cfg: &TrainConfig, json: bool) -> Result<()> {
 
 /// Test-only: `HERD_TEST_PAUSE_AT=<point>:<n>` pauses the run the `n`-th time it reaches
 /// the named point of the loop (see `herd_runner::train::Hook`), printing
-/// `herd-test: paused at <point>` on stderr, until a stop is requested (Ctrl-C) or the
-/// process is killed. The kill and Ctrl-C tests of `xtask/tests` use it; nothing else may.
-fn test_pause_hook(stop: Arc<AtomicBool>) -> Result<Hook> {
+/// `herd-test: paused at <point>` on stderr (followed by ` on rank R pid P` in a run of
+/// several workers), until a stop is requested (Ctrl-C) or the process is killed.
+/// `HERD_TEST_PAUSE_RANK=R` pauses worker R only. The kill and Ctrl-C tests of
+/// `xtask/tests` use them; nothing else may.
+fn test_pause_hook(stop: Arc<AtomicBool>, rank: usize, size: usize) -> Result<Hook> {
     let Ok(spec) = std::env::var("HERD_TEST_PAUSE_AT") else {
         return Ok(Hook::default());
     };
@@ -126,10 +129,22 @@ fn test_pause_hook(stop: Arc<AtomicBool>) -> Result<Hook> {
         .rsplit_once(':')
         .and_then(|(p, n)| Some((p.to_string(), n.parse::<usize>().ok()?)))
         .context("HERD_TEST_PAUSE_AT must be <point>:<n>")?;
+    if let Ok(only) = std::env::var("HERD_TEST_PAUSE_RANK") {
+        let only: usize = only
+            .parse()
+            .context("HERD_TEST_PAUSE_RANK must be a rank")?;
+        if only != rank {
+            return Ok(Hook::default());
+        }
+    }
     let seen = AtomicUsize::new(0);
+    let whom = match size {
+        1 => String::new(),
+        _ => format!(" on rank {rank} pid {}", std::process::id()),
+    };
     Ok(Hook::new(Arc::new(move |at: &str| {
         if at == point && seen.fetch_add(1, Ordering::SeqCst) + 1 == n {
-            eprintln!("herd-test: paused at {at}");
+            eprintln!("herd-test: paused at {at}{whom}");
             while !stop.load(Ordering::SeqCst) {
                 std::thread::sleep(std::time::Duration::from_millis(10));
             }
@@ -174,10 +189,6 @@ pub fn run(args: TrainArgs, stop: Arc<AtomicBool>) -> Result<()> {
         workers::Role::Train(collective, session) => (collective, session),
     };
     let (rank, size) = (collective.rank(), collective.size());
-    anyhow::ensure!(
-        resume.is_none() || size == 1,
-        "--resume continues a run of one process; resuming data-parallel workers is not supported yet"
-    );
     // Rank 0 alone prints (and draws the progress bar).
     let json = json || rank != 0;
     workers::in_rank_order(collective.as_mut(), || ensure_demos(&cfg, json))?;
@@ -190,12 +201,12 @@ pub fn run(args: TrainArgs, stop: Arc<AtomicBool>) -> Result<()> {
         progress: !json,
         init_from,
         overwrite,
-        hook: test_pause_hook(stop.clone())?,
+        hook: test_pause_hook(stop.clone(), rank, size)?,
         stop: Some(stop),
         ..RunOptions::default()
     };
     let result = match &resume {
-        Some(dir) => herd_runner::train::resume(&cfg, dir, &options),
+        Some(dir) => herd_runner::train::resume_workers(&cfg, dir, &options, collective),
         None => herd_runner::train::train_workers(&cfg, &run_dir, &options, collective),
     };
     let trained = match result {
@@ -209,8 +220,12 @@ pub fn run(args: TrainArgs, stop: Arc<AtomicBool>) -> Result<()> {
                     "stopped after epoch {epoch} cycle {cycle}; state saved in {}",
                     state.display()
                 );
+                let workers = match size {
+                    1 => String::new(),
+                    n => format!(" --workers {n}"),
+                };
                 println!(
-                    "resume with: cargo xtask train --resume {}",
+                    "resume with: cargo xtask train --resume {}{workers}",
                     run_dir.display()
                 );
             }

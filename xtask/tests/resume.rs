@@ -2,7 +2,9 @@
 //! loop, one of them in the middle of a state write, and continued with `--resume` each time;
 //! the result is byte-identical to an uninterrupted run (progress.csv but its wall time, every
 //! checkpoint, the config). Ctrl-C stops after the current cycle with exit 130 and prints the
-//! resume command. The points are reached through the test-only `HERD_TEST_PAUSE_AT` hook.
+//! resume command. TD3 (whose learner draws target noise during updates) resumes bit for bit
+//! too, and a state file of the previous format is refused with a clear message. The points
+//! are reached through the test-only `HERD_TEST_PAUSE_AT` hook.
 
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
@@ -297,4 +299,69 @@ fn ctrl_c_stops_after_the_cycle_with_exit_130_and_the_resumed_run_is_identical()
     assert!(stdout.contains(&command), "{stdout}");
     run_ok(&["train", "--resume", stopped.to_str().unwrap()]);
     assert_same_run(&reference, &stopped);
+}
+
+const PENDULUM_TD3: &str = r#"
+[env]
+kind = "pendulum"
+[algo]
+kind = "ddpg"
+td3 = true
+hidden = [16, 16]
+[her]
+strategy = "none"
+[exploration]
+noise_eps = 0.1
+random_eps = 0.1
+warmup_steps = 100
+[training]
+n_epochs = 4
+n_cycles = 3
+n_envs = 2
+n_batches = 5
+batch_size = 32
+n_test_rollouts = 2
+seed = 4
+save_every = 1
+"#;
+
+#[test]
+fn td3_resumes_bit_exactly_after_kills_and_old_state_files_are_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let config = tmp.path().join("td3.toml");
+    std::fs::write(&config, PENDULUM_TD3).unwrap();
+    let reference = tmp.path().join("reference");
+    run_ok(&[
+        "train",
+        "--config",
+        config.to_str().unwrap(),
+        "--run-dir",
+        reference.to_str().unwrap(),
+    ]);
+    let killed = tmp.path().join("killed");
+    kill_resume_chain(&config, &killed, &KILL_POINTS);
+    assert_same_run(&reference, &killed);
+
+    // A state of format version 1 (which lacked the learner's generator) is refused.
+    let state = killed.join("state.herd");
+    let mut bytes = std::fs::read(&state).unwrap();
+    bytes[8..12].copy_from_slice(&1u32.to_le_bytes());
+    std::fs::write(&state, bytes).unwrap();
+    let out = xtask()
+        .args(["train", "--resume", killed.to_str().unwrap(), "--epochs", "5"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success()
+            && err.contains("state.herd")
+            && err.contains("format version 1")
+            && err.contains("start the run again"),
+        "{err}"
+    );
+    // Refused before anything was written: the config still says 4 epochs.
+    assert_eq!(
+        std::fs::read(killed.join("config.toml")).unwrap(),
+        std::fs::read(reference.join("config.toml")).unwrap()
+    );
 }

@@ -825,6 +825,18 @@ impl Ddpg {
         self.act_ws.x = x;
     }
 
+    /// The generator of the TD3 target-smoothing noise (also the one that drew the initial
+    /// weights): with [`Ddpg::export_tensors`], everything a resumed run needs to continue
+    /// bit for bit. It is not a tensor, so checkpoints do not carry it.
+    pub fn noise_rng(&self) -> &ChaCha8Rng {
+        &self.rng
+    }
+
+    /// Restores the generator saved from [`Ddpg::noise_rng`].
+    pub fn set_noise_rng(&mut self, rng: ChaCha8Rng) {
+        self.rng = rng;
+    }
+
     /// Every parameter, optimiser moment and normaliser sum, by name.
     pub fn export_tensors(&self) -> TensorMap {
         let mut map = TensorMap::new();

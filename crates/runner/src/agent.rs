@@ -249,6 +249,22 @@ impl Agent {
         }
     }
 
+    /// The learner's own generator, when it draws during updates (TD3's target noise);
+    /// `None` for DQN, whose updates draw nothing.
+    pub fn learner_rng(&self) -> Option<&ChaCha8Rng> {
+        match self {
+            Agent::Ddpg { learner, .. } => Some(learner.noise_rng()),
+            Agent::Dqn(_) => None,
+        }
+    }
+
+    /// Restores the generator of [`Agent::learner_rng`] (ignored by DQN).
+    pub fn set_learner_rng(&mut self, rng: ChaCha8Rng) {
+        if let Agent::Ddpg { learner, .. } = self {
+            learner.set_noise_rng(rng)
+        }
+    }
+
     pub fn import_tensors(&mut self, map: &TensorMap) -> Result<(), herd_learner::LearnerError> {
         match self {
             Agent::Ddpg { learner, .. } => learner.import_tensors(map),

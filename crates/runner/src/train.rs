@@ -1,5 +1,7 @@
 //! The public entry of training: [`train`] runs a [`Trainer`] in one process on a thread pool
-//! of `training.threads` threads, [`train_workers`] the same as one of several workers. The loop itself lives in [`crate::trainer`].
+//! of `training.threads` threads, [`train_workers`] the same as one of several workers;
+//! [`resume`] and [`resume_workers`] continue a run from its state. The loop itself lives in
+//! [`crate::trainer`].
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -42,8 +44,9 @@ pub struct RunOptions {
 /// A function the trainer calls at named points, for tests that kill or pause a run there:
 /// `cycle` (after each cycle), `epoch.checkpoints` (checkpoints of an epoch written),
 /// `epoch.files` (its log and plot written), `state.write` (the state's temporary file
-/// complete, not yet renamed), `epoch.state` (the epoch's state in place). Not for
-/// production use: the default does nothing.
+/// complete, not yet renamed; with several workers, rank 0's file, once every other rank's
+/// new file is complete), `epoch.state` (the epoch's state in place). Every worker calls it.
+/// Not for production use: the default does nothing.
 #[derive(Clone, Default)]
 pub struct Hook(Option<Arc<HookFn>>);
 
@@ -240,26 +243,46 @@ pub fn resume(
     run_dir: &Path,
     options: &RunOptions,
 ) -> Result<TrainSummary, RunError> {
+    resume_workers(config, run_dir, options, Box::new(SingleProcess))
+}
+
+/// [`resume`] as the worker `collective.rank()` of `collective.size()`: every worker
+/// continues from its own state file (see [`Trainer::load_state`]); a run trained by another
+/// number of workers is refused, naming both counts. Rank 0 alone rewrites `config.toml`
+/// when `training.n_epochs` changed, once every state file was read.
+pub fn resume_workers(
+    config: &TrainConfig,
+    run_dir: &Path,
+    options: &RunOptions,
+    mut collective: Box<dyn Collective>,
+) -> Result<TrainSummary, RunError> {
     let file = run_dir.join("config.toml");
-    let original = TrainConfig::load(&file)?;
-    check_resumable(&original, config, &file)?;
-    if original.training.n_epochs != config.training.n_epochs {
-        checkpoint::write_atomic_with(&file, config.to_toml().as_bytes(), &options.writer, &|| {})?;
-    }
+    let checked = TrainConfig::load(&file)
+        .and_then(|original| check_resumable(&original, config, &file).map(|()| original));
+    let agreed = collective.agree(checked.as_ref().map(|_| ()).map_err(ToString::to_string));
+    let original = checked?;
+    agreed?;
     let options = RunOptions {
         init_from: None,
         ..options.clone()
     };
     thread_pool(config)?.install(|| {
-        let mut trainer = Trainer::single(config, run_dir, &options)?;
+        let mut trainer = Trainer::new(config, run_dir, &options, collective)?;
         trainer.load_state()?;
+        let extended = original.training.n_epochs != config.training.n_epochs;
+        if extended && trainer.rank() == 0 {
+            checkpoint::write_atomic_with(
+                &file,
+                config.to_toml().as_bytes(),
+                &options.writer,
+                &|| {},
+            )?;
+        }
         trainer.run()
     })
 }
 
-/// Refuses a config that differs from the run's in anything but `training.n_epochs`, and a
-/// TD3 run (its learner's target-noise generator is not part of the exported state, so it
-/// could not continue bit for bit).
+/// Refuses a config that differs from the run's in anything but `training.n_epochs`.
 fn check_resumable(
     original: &TrainConfig,
     config: &TrainConfig,
@@ -277,12 +300,6 @@ fn check_resumable(
             field,
             was,
             now,
-        });
-    }
-    if let crate::config::AlgoConfig::Ddpg { td3: true, .. } = config.algo {
-        return Err(RunError::Config {
-            file: file.to_path_buf(),
-            message: "field `algo.td3`: a TD3 run cannot be resumed bit for bit (its target-noise generator is not saved); start it again".into(),
         });
     }
     Ok(())

@@ -9,7 +9,8 @@
 //! Data-parallel workers exchange data through the trainer's [`Collective`]: parameters are
 //! broadcast from rank 0 at the start, gradients averaged inside every update, normaliser
 //! sums and test figures summed, failures agreed on so that every worker stops together;
-//! only rank 0 writes files. With [`SingleProcess`] every exchange is the identity.
+//! only rank 0 writes the run's files, every worker its own state file, committed as one set
+//! (see [`Trainer::write_state`]). With [`SingleProcess`] every exchange is the identity.
 
 mod codec;
 mod state;
@@ -39,7 +40,7 @@ use crate::log::EpochRow;
 use crate::rollout::{Acting, Rollouts, Start};
 use crate::train::{RunOptions, TrainSummary, build_rollouts, her_config};
 
-pub use state::{STATE_VERSION, state_path};
+pub use state::{STATE_VERSION, pending_state_path, state_path};
 pub use stats::{EpisodeSums, EpochSums, TestOutcome, UpdateMeans};
 
 /// Where the run is: the epoch and cycle to run next and what has been done so far.
@@ -209,6 +210,11 @@ impl Trainer {
         Ok(self.source.store_episode(episode)?)
     }
 
+    /// This worker's rank (0 writes the run's files).
+    pub fn rank(&self) -> usize {
+        self.collective.rank()
+    }
+
     /// Whether this worker writes the run's files (rank 0).
     fn writes_files(&self) -> bool {
         self.collective.rank() == 0
@@ -266,25 +272,159 @@ impl Trainer {
     }
 
     /// Writes this worker's state file atomically and returns its path.
+    ///
+    /// In a run of several workers the files of one moment form a set, and the set is
+    /// committed as a whole, so that a kill at any point (even between two ranks' writes)
+    /// leaves either the new set or the previous one complete:
+    /// 1. every rank ≥ 1 writes its new state atomically to `state.rankN.next.herd`
+    ///    ([`state::pending_state_path`]), leaving its committed `state.rankN.herd` alone;
+    /// 2. once every rank succeeded, rank 0 learns the SHA-256 of each pending file and
+    ///    writes its own `state.herd` atomically, listing those digests: the rename of
+    ///    `state.herd` is the commit;
+    /// 3. once it succeeded, every rank ≥ 1 renames its pending file to `state.rankN.herd`.
+    ///
+    /// [`Trainer::load_state`] takes for each rank the one of its two files whose digest
+    /// `state.herd` lists. Any rank's failure stops every rank, naming it.
     pub fn write_state(&mut self) -> Result<PathBuf, RunError> {
-        let path = state_path(&self.run_dir, self.collective.rank());
-        let bytes = self.state_bytes();
+        let (rank, size) = (self.collective.rank(), self.collective.size());
+        let path = state_path(&self.run_dir, rank);
         let hook = self.options.hook.clone();
-        checkpoint::write_atomic_with(&path, &bytes, &self.options.writer, &|| {
-            hook.call("state.write")
-        })?;
+        if size == 1 {
+            let bytes = self.encode_state(&[]);
+            checkpoint::write_atomic_with(&path, &bytes, &self.options.writer, &|| {
+                hook.call("state.write")
+            })?;
+            return Ok(path);
+        }
+        let pending = state::pending_state_path(&self.run_dir, rank.max(1));
+        let mut own = [0u8; 32];
+        let written = if rank > 0 {
+            let bytes = self.encode_state(&[]);
+            own = state::digest(&bytes);
+            checkpoint::write_atomic_with(&pending, &bytes, &self.options.writer, &|| {})
+        } else {
+            Ok(())
+        };
+        self.agreed(written)?;
+        let members = self.share_digests(own);
+        let committed = if rank == 0 {
+            let bytes = self.encode_state(&members);
+            checkpoint::write_atomic_with(&path, &bytes, &self.options.writer, &|| {
+                hook.call("state.write")
+            })
+        } else {
+            Ok(())
+        };
+        self.agreed(committed)?;
+        let moved = if rank > 0 {
+            std::fs::rename(&pending, &path).map_err(|e| RunError::Io {
+                path: path.clone(),
+                message: format!("moving {} into place: {e}", pending.display()),
+            })
+        } else {
+            Ok(())
+        };
+        self.agreed(moved)?;
         Ok(path)
     }
 
-    /// Continues from the state file of this worker in `run_dir` (the trainer was built from
-    /// the run's config).
+    /// Every worker's `own` digest; returns those of ranks 1, 2, … (each rank ≥ 1 puts its
+    /// 32 bytes, as eight integer-valued `f64`, into its own slot of a sum, so the sum is
+    /// exact).
+    fn share_digests(&mut self, own: [u8; 32]) -> Vec<[u8; 32]> {
+        let (rank, size) = (self.collective.rank(), self.collective.size());
+        let mut words = vec![0.0f64; 8 * (size - 1)];
+        if rank > 0 {
+            for (slot, chunk) in words[8 * (rank - 1)..8 * rank]
+                .iter_mut()
+                .zip(own.chunks_exact(4))
+            {
+                *slot = f64::from(u32::from_le_bytes(chunk.try_into().expect("4 bytes")));
+            }
+        }
+        self.collective.sum_f64(&mut words);
+        digests_from_words(&words)
+    }
+
+    /// Continues from the state files of the run in `run_dir` (the trainer was built from
+    /// the run's config, with the run's number of workers): rank 0 reads `state.herd` and
+    /// checks the worker count, every other rank the one of its files that `state.herd`
+    /// lists (see [`Trainer::write_state`]); a pending file found committed is moved into
+    /// place first. Any rank's failure stops every rank.
     pub fn load_state(&mut self) -> Result<(), RunError> {
-        let path = state_path(&self.run_dir, self.collective.rank());
-        let bytes = std::fs::read(&path).map_err(|e| RunError::State {
+        let (rank, size) = (self.collective.rank(), self.collective.size());
+        let main = state_path(&self.run_dir, 0);
+        let head = if rank == 0 {
+            read_state_file(&main).and_then(|bytes| {
+                let parts = state::StateParts::decode(&bytes, &main)?;
+                parts.check_workers(size, &main)?;
+                Ok(Some(parts))
+            })
+        } else {
+            Ok(None)
+        };
+        let head = self.agreed(head)?;
+        let mut words = vec![0.0f64; 8 * (size - 1)];
+        if let Some(parts) = &head {
+            for (slot, digest) in words.chunks_exact_mut(8).zip(&parts.membership.members) {
+                for (w, chunk) in slot.iter_mut().zip(digest.chunks_exact(4)) {
+                    *w = f64::from(u32::from_le_bytes(chunk.try_into().expect("4 bytes")));
+                }
+            }
+        }
+        self.collective.broadcast_f64(&mut words);
+        let applied = match head {
+            Some(parts) => self.apply_state(parts, &main),
+            None => {
+                let wanted = digests_from_words(&words)[rank - 1];
+                self.load_member(wanted, &main)
+            }
+        };
+        self.agreed(applied)
+    }
+
+    /// Rank ≥ 1: applies whichever of `state.rankN.herd` and its pending file has the
+    /// digest `wanted` that rank 0's file `main` lists.
+    fn load_member(&mut self, wanted: [u8; 32], main: &Path) -> Result<(), RunError> {
+        let rank = self.collective.rank();
+        let (path, pending) = (
+            state_path(&self.run_dir, rank),
+            state::pending_state_path(&self.run_dir, rank),
+        );
+        for candidate in [&path, &pending] {
+            let bytes = match std::fs::read(candidate) {
+                Ok(bytes) => bytes,
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => continue,
+                Err(e) => {
+                    return Err(RunError::State {
+                        file: candidate.clone(),
+                        message: e.to_string(),
+                    });
+                }
+            };
+            if state::digest(&bytes) != wanted {
+                continue;
+            }
+            if candidate == &pending {
+                // Killed between the commit and this rank's rename: finish it, so that the
+                // next pending write cannot replace the committed file.
+                std::fs::rename(&pending, &path).map_err(|e| RunError::Io {
+                    path: path.clone(),
+                    message: format!("moving {} into place: {e}", pending.display()),
+                })?;
+            }
+            let parts = state::StateParts::decode(&bytes, &path)?;
+            return self.apply_state(parts, &path);
+        }
+        Err(RunError::State {
             file: path.clone(),
-            message: e.to_string(),
-        })?;
-        self.import_state(&bytes, &path)
+            message: format!(
+                "neither it nor {} is the file of worker {rank} that {} lists (the worker's \
+                 state is missing or belongs to another run)",
+                pending.display(),
+                main.display()
+            ),
+        })
     }
 
     /// One round of training episodes (one per environment): exploration (or uniform random
@@ -638,6 +778,28 @@ fn feed_normalizers(
     obs_norm.recompute_stats();
     goal_norm.recompute_stats();
     Ok(())
+}
+
+/// Reads a state file, naming it on failure.
+fn read_state_file(path: &Path) -> Result<Vec<u8>, RunError> {
+    std::fs::read(path).map_err(|e| RunError::State {
+        file: path.to_path_buf(),
+        message: e.to_string(),
+    })
+}
+
+/// Digests sent as eight integer-valued `f64` each (see [`Trainer::share_digests`]).
+fn digests_from_words(words: &[f64]) -> Vec<[u8; 32]> {
+    words
+        .chunks_exact(8)
+        .map(|slot| {
+            let mut d = [0u8; 32];
+            for (chunk, &w) in d.chunks_exact_mut(4).zip(slot) {
+                chunk.copy_from_slice(&(w as u32).to_le_bytes());
+            }
+            d
+        })
+        .collect()
 }
 
 /// Every worker starts from rank 0's parameters (and optimiser moments).

@@ -1,11 +1,15 @@
-//! The resume state of a run (`state.herd` in the run directory): everything that decides the
-//! rest of the run, so that a resumed run continues bit for bit.
+//! The resume state of a run (`state.herd` in the run directory, and `state.rankN.herd` for
+//! every further worker of a data-parallel run): everything that decides the rest of the
+//! run, so that a resumed run continues bit for bit.
 //!
 //! Layout: the magic `HERDSTAT`, the format version (u32), the payload length (u64), the
 //! payload, and the SHA-256 of the payload. The payload, in order: the config (TOML), the
-//! SHA-256 of the demo file (empty without demos), the counters, best score, wall time, the
-//! log so far and the last row, the epoch's running sums, the run's generator, the learner's
-//! tensors (networks, targets, Adam moments, normaliser sums, update count), the training
+//! SHA-256 of the demo file (empty without demos), the set the file belongs to (the number
+//! of workers, this file's rank, and in rank 0's file the SHA-256 of every other rank's
+//! file of the same set, see [`super::Trainer::write_state`]), the counters, best score,
+//! wall time, the log so far and the last row, the epoch's running sums, the run's
+//! generator, the learner's tensors (networks, targets, Adam moments, normaliser sums,
+//! update count) and its own generator (TD3's target noise; absent for DQN), the training
 //! and test environments (light environments: generator, numbers, steps; the arm: herd-sim's
 //! snapshot) with their noise states and reseed flags, and the self-generated buffers (the
 //! own replay's episodes; for the integrated replay also `D_good` and `D_best`). The demo
@@ -29,8 +33,9 @@ use crate::log::EpochRow;
 use crate::rollout::RolloutsState;
 
 const MAGIC: &[u8; 8] = b"HERDSTAT";
-/// Version of the layout above; a file of another version is refused.
-pub const STATE_VERSION: u32 = 1;
+/// Version of the layout above; a file of another version is refused. Version 1 (before
+/// the worker set and the learner's generator were saved) is refused with its own message.
+pub const STATE_VERSION: u32 = 2;
 
 /// The state file of worker `rank` in `run_dir`.
 pub fn state_path(run_dir: &Path, rank: usize) -> std::path::PathBuf {
@@ -39,6 +44,29 @@ pub fn state_path(run_dir: &Path, rank: usize) -> std::path::PathBuf {
     } else {
         run_dir.join(format!("state.rank{rank}.herd"))
     }
+}
+
+/// The file into which worker `rank` (≥ 1) of a data-parallel run writes its next state
+/// before rank 0 commits the set (see [`super::Trainer::write_state`]).
+pub fn pending_state_path(run_dir: &Path, rank: usize) -> std::path::PathBuf {
+    run_dir.join(format!("state.rank{rank}.next.herd"))
+}
+
+/// SHA-256 of `bytes`.
+pub(super) fn digest(bytes: &[u8]) -> [u8; 32] {
+    Sha256::digest(bytes).into()
+}
+
+/// The set of state files a file belongs to.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub(super) struct Membership {
+    /// Number of workers of the run.
+    pub workers: usize,
+    /// The rank that wrote the file.
+    pub rank: usize,
+    /// In rank 0's file: the SHA-256 of the files of ranks 1, 2, … of the same set (empty in
+    /// the others').
+    pub members: Vec<[u8; 32]>,
 }
 
 /// SHA-256 of a file's bytes.
@@ -325,8 +353,14 @@ fn get_ring(r: &mut Reader, what: &str) -> ReadResult<RingState> {
 }
 
 impl Trainer {
-    /// The state file's bytes.
+    /// The state file's bytes, for a run of one process.
     pub fn state_bytes(&self) -> Vec<u8> {
+        self.encode_state(&[])
+    }
+
+    /// The bytes of this worker's state file; `members` are the digests of the other ranks'
+    /// files of the set (rank 0 only).
+    pub(super) fn encode_state(&self, members: &[[u8; 32]]) -> Vec<u8> {
         // The header first (the payload length is filled in at the end), so the payload is
         // never copied.
         let mut w = Writer::default();
@@ -335,6 +369,12 @@ impl Trainer {
         w.bytes.extend_from_slice(&0u64.to_le_bytes());
         w.str(&self.config.to_toml());
         w.raw(&self.demo_sha256);
+        w.usize(self.collective.size());
+        w.usize(self.collective.rank());
+        w.usize(members.len());
+        for m in members {
+            w.raw(m);
+        }
         let c = &self.counters;
         for v in [
             c.epoch as u64,
@@ -354,6 +394,10 @@ impl Trainer {
         put_sums(&mut w, &self.epoch_sums);
         put_rng(&mut w, &self.rng);
         put_tensors(&mut w, &self.agent.export_tensors());
+        w.bool(self.agent.learner_rng().is_some());
+        if let Some(rng) = self.agent.learner_rng() {
+            put_rng(&mut w, rng);
+        }
         put_rollouts(&mut w, &self.rollouts.export_state());
         put_rollouts(&mut w, &self.tests.export_state());
         match &self.source {
@@ -380,6 +424,37 @@ impl Trainer {
     /// `file`; every error names the file. After an error the trainer is partly restored and
     /// must be dropped.
     pub fn import_state(&mut self, bytes: &[u8], file: &Path) -> Result<(), RunError> {
+        let parts = StateParts::decode(bytes, file)?;
+        self.apply_state(parts, file)
+    }
+
+    /// Moves decoded `parts` (read from `file`) into this freshly built trainer.
+    pub(super) fn apply_state(&mut self, parts: StateParts, file: &Path) -> Result<(), RunError> {
+        let err = |message: String| RunError::State {
+            file: file.to_path_buf(),
+            message,
+        };
+        parts.check_workers(self.collective.size(), file)?;
+        if parts.membership.rank != self.collective.rank() {
+            return Err(err(format!(
+                "written by worker {}, read by worker {}",
+                parts.membership.rank,
+                self.collective.rank()
+            )));
+        }
+        parts.apply_to(self).map_err(|e| match e {
+            RunError::Buffer(source) => err(source.to_string()),
+            RunError::Learner(source) => err(source.to_string()),
+            RunError::Env(message) => err(message),
+            other => other,
+        })
+    }
+}
+
+impl StateParts {
+    /// Checks the header and checksum of a state file's `bytes` (read from `file`) and
+    /// decodes its payload.
+    pub(super) fn decode(bytes: &[u8], file: &Path) -> Result<StateParts, RunError> {
         let err = |message: String| RunError::State {
             file: file.to_path_buf(),
             message,
@@ -388,6 +463,13 @@ impl Trainer {
             return Err(err("not a herd state file".into()));
         }
         let version = u32::from_le_bytes(bytes[8..12].try_into().unwrap());
+        if version == 1 {
+            return Err(err(format!(
+                "format version 1, written by an older herd (this build reads version \
+                 {STATE_VERSION}, which also saves the worker set and the learner's generator); \
+                 it cannot be resumed: start the run again"
+            )));
+        }
         if version != STATE_VERSION {
             return Err(err(format!(
                 "format version {version}, this build reads {STATE_VERSION}"
@@ -406,20 +488,34 @@ impl Trainer {
         }
         let mut parts = StateParts::default();
         parts.read_payload(payload).map_err(err)?;
-        parts.apply_to(self).map_err(|e| match e {
-            RunError::Buffer(source) => err(source.to_string()),
-            RunError::Learner(source) => err(source.to_string()),
-            RunError::Env(message) => err(message),
-            other => other,
+        Ok(parts)
+    }
+
+    /// Refuses a state written by another number of workers than `workers`, naming both.
+    pub(super) fn check_workers(&self, workers: usize, file: &Path) -> Result<(), RunError> {
+        let was = self.membership.workers;
+        if was == workers {
+            return Ok(());
+        }
+        let plural = |n: usize| if n == 1 { "worker" } else { "workers" };
+        Err(RunError::State {
+            file: file.to_path_buf(),
+            message: format!(
+                "the run was trained by {was} {} and this resume has {workers} {}: resume it \
+                 with --workers {was} (a run continues bit for bit only with its own worker count)",
+                plural(was),
+                plural(workers)
+            ),
         })
     }
 }
 
 /// A decoded state before it is applied.
 #[derive(Default)]
-struct StateParts {
+pub(super) struct StateParts {
     config: String,
     demo_sha256: Vec<u8>,
+    pub membership: Membership,
     counters: Counters,
     best: Option<f64>,
     wall: f64,
@@ -429,6 +525,7 @@ struct StateParts {
     sums: EpochSums,
     rng: Option<ChaCha8Rng>,
     tensors: TensorMap,
+    learner_rng: Option<ChaCha8Rng>,
     rollouts: Option<RolloutsState>,
     tests: Option<RolloutsState>,
     replay: Vec<Episode>,
@@ -441,6 +538,33 @@ impl StateParts {
         let r = &mut Reader::new(payload);
         self.config = r.str("config")?;
         self.demo_sha256 = r.raw("demo file hash")?.to_vec();
+        let what = "worker set";
+        let workers = r.usize(what)?;
+        let rank = r.usize(what)?;
+        let n = r.usize(what)?;
+        if workers == 0 || rank >= workers || n > workers {
+            return Err(format!(
+                "{what}: rank {rank} of {workers} workers with {n} member digests"
+            ));
+        }
+        let members = (0..n)
+            .map(|_| {
+                r.raw(what)?
+                    .try_into()
+                    .map_err(|_| format!("{what}: a digest is 32 bytes"))
+            })
+            .collect::<ReadResult<Vec<[u8; 32]>>>()?;
+        let expected = if rank == 0 { workers - 1 } else { 0 };
+        if members.len() != expected {
+            return Err(format!(
+                "{what}: rank {rank} of {workers} workers lists {n} member digests, not {expected}"
+            ));
+        }
+        self.membership = Membership {
+            workers,
+            rank,
+            members,
+        };
         self.counters = Counters {
             epoch: r.usize("counters")?,
             cycle: r.usize("counters")?,
@@ -458,6 +582,11 @@ impl StateParts {
         self.sums = get_sums(r)?;
         self.rng = Some(get_rng(r, "generator")?);
         self.tensors = get_tensors(r)?;
+        self.learner_rng = if r.bool("learner generator")? {
+            Some(get_rng(r, "learner generator")?)
+        } else {
+            None
+        };
         self.rollouts = Some(get_rollouts(r, "training environments")?);
         self.tests = Some(get_rollouts(r, "test environments")?);
         self.integrated = match r.u8("buffer kind")? {
@@ -515,6 +644,11 @@ impl StateParts {
         }
         let mut agent = trainer.agent.clone();
         agent.import_tensors(&self.tensors)?;
+        match (self.learner_rng.take(), agent.learner_rng().is_some()) {
+            (Some(rng), true) => agent.set_learner_rng(rng),
+            (None, false) => {}
+            _ => return Err(bad("the state holds another kind of learner".into())),
+        }
         let rollouts_state = self.rollouts.take().expect("read");
         let tests_state = self.tests.take().expect("read");
         trainer.rollouts.import_state(&rollouts_state)?;
