@@ -491,7 +491,7 @@ fn rank_and_pid(line: &str) -> (usize, u32) {
 
 /// Evaluates a checkpoint with xtask: it must load.
 fn assert_loadable(checkpoint: &Path) {
-    let out = xtask(&["eval", checkpoint.to_str().unwrap(), "--episodes", "1", "--json"])
+    let out = xtask(&["eval", "--checkpoint", checkpoint.to_str().unwrap(), "--episodes", "1", "--json"])
         .output()
         .unwrap();
     assert!(

@@ -277,7 +277,7 @@ impl Trainer {
     /// committed as a whole, so that a kill at any point (even between two ranks' writes)
     /// leaves either the new set or the previous one complete:
     /// 1. every rank ≥ 1 writes its new state atomically to `state.rankN.next.herd`
-    ///    ([`state::pending_state_path`]), leaving its committed `state.rankN.herd` alone;
+    ///    ([`pending_state_path`]), leaving its committed `state.rankN.herd` alone;
     /// 2. once every rank succeeded, rank 0 learns the SHA-256 of each pending file and
     ///    writes its own `state.herd` atomically, listing those digests: the rename of
     ///    `state.herd` is the commit;
