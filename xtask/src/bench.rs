@@ -46,12 +46,12 @@ pub fn run(args: BenchArgs) -> Result<()> {
         match TorchPeer::start(args.python.clone()) {
             Ok(peer) => {
                 if !as_json {
-                    eprintln!("PyTorch {} ({})", peer.version, peer.python.display());
+                    crate::output::eprint(format_args!("PyTorch {} ({})", peer.version, peer.python.display()));
                 }
                 Some(peer)
             }
             Err(e) => {
-                eprintln!("no PyTorch to compare with: {e:#}; printing the sgemm figure instead");
+                crate::output::eprint(format_args!("no PyTorch to compare with: {e:#}; printing the sgemm figure instead"));
                 None
             }
         }
@@ -70,21 +70,21 @@ pub fn run(args: BenchArgs) -> Result<()> {
             for batch in BATCHES {
                 let r = pool.install(|| herd_learner::bench::ddpg_updates(batch, threads, time));
                 if !as_json {
-                    eprintln!(
+                    crate::output::eprint(format_args!(
                         "run {}: herd ddpg update 3x256, batch {batch}, {threads} thread(s): {:.1} updates/s, {:.1} GFLOP/s",
                         run + 1,
                         r.updates_per_s,
                         r.gflops
-                    );
+                    ));
                 }
                 herd.entry((batch, threads)).or_default().push(r);
                 if let Some(t) = torch.as_mut() {
                     let rate = t.update(batch, threads, args.seconds)?;
                     if !as_json {
-                        eprintln!(
+                        crate::output::eprint(format_args!(
                             "run {}: torch ddpg update, batch {batch}, {threads} thread(s): {rate:.1} updates/s",
                             run + 1
-                        );
+                        ));
                     }
                     peer.entry((batch, threads)).or_default().push(rate);
                 }
@@ -123,14 +123,14 @@ pub fn run(args: BenchArgs) -> Result<()> {
         }
         if !as_json {
             match torch_rates {
-                Some(tr) => eprintln!(
+                Some(tr) => crate::output::eprint(format_args!(
                     "batch {batch:4}, {threads} thread(s): herd {med:7.1} updates/s, PyTorch {:7.1} updates/s (medians of {runs}): {:.2}x",
                     median(tr),
                     med / median(tr)
-                ),
-                None => eprintln!(
+                )),
+                None => crate::output::eprint(format_args!(
                     "batch {batch:4}, {threads} thread(s): herd {med:7.1} updates/s, {gflops:.1} GFLOP/s (faer sgemm 1024: {peak:.1} GFLOP/s)"
-                ),
+                )),
             }
         }
         learner.push(row);
@@ -143,10 +143,10 @@ pub fn run(args: BenchArgs) -> Result<()> {
             .get(&(1024, threads))
             .map(|r| r.iter().map(|r| r.updates_per_s).collect::<Vec<_>>());
         if let (Some(one), Some(many), false) = (one, many, as_json || threads == 1) {
-            eprintln!(
+            crate::output::eprint(format_args!(
                 "batch 1024: herd {threads} threads / 1 thread = {:.2}x",
                 median(&many) / median(&one)
-            );
+            ));
         }
     }
     if let Some(t) = torch.take() {
@@ -155,7 +155,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
     if args.learner_only {
         if as_json {
             let report = json!({ "ddpg_update": learner, "sgemm_1024_gflops": sgemm });
-            println!("{}", serde_json::to_string(&report)?);
+            crate::output::print(format_args!("{}", serde_json::to_string(&report)?))?;
         }
         return Ok(());
     }
@@ -163,10 +163,10 @@ pub fn run(args: BenchArgs) -> Result<()> {
     let mut env = serde_json::Map::new();
     for b in herd_sim::bench::bench_all(&herd_sim::ArmEnvConfig::default(), 2000)? {
         if !as_json {
-            eprintln!(
+            crate::output::eprint(format_args!(
                 "{}: {:.0} steps/s (1 env, 1 thread), {:.0} steps/s ({} envs, {} threads)",
                 b.task, b.steps_per_s, b.vec_steps_per_s, b.vec_envs, b.vec_threads
-            );
+            ));
         }
         env.insert(b.task.clone(), serde_json::to_value(&b)?);
     }
@@ -198,10 +198,10 @@ pub fn run(args: BenchArgs) -> Result<()> {
         &herd_kinematics::bench::tracking_targets(lo, hi, 1000, 0.02),
     )?;
     if !as_json {
-        eprintln!(
+        crate::output::eprint(format_args!(
             "ik: median solve {:.0} µs from the ready pose, {:.0} µs warm-started tracking",
             solve.median_solve_us, track.median_solve_us
-        );
+        ));
     }
     // HER sampling and the demo file format.
     let sampling: Vec<Value> = herd_buffers::bench::run_default()?
@@ -221,7 +221,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
         "demo_file": serde_json::to_value(&record)?,
     });
     if as_json {
-        println!("{}", serde_json::to_string(&report)?);
+        crate::output::print(format_args!("{}", serde_json::to_string(&report)?))?;
     }
     Ok(())
 }

@@ -99,7 +99,7 @@ pub fn run(args: ImportNpzArgs) -> Result<()> {
     let report = writer.finish()?;
     let success = episodes.iter().filter(|e| e.success()).count() as f64 / episodes.len() as f64;
     if json {
-        println!(
+        crate::output::print(format_args!(
             "{}",
             serde_json::json!({
                 "out": out.display().to_string(),
@@ -108,15 +108,15 @@ pub fn run(args: ImportNpzArgs) -> Result<()> {
                 "bytes": report.bytes,
                 "success_rate": success,
             })
-        );
+        ))?;
     } else {
-        println!(
+        crate::output::print(format_args!(
             "{}: {} episodes, {} steps, success rate {success:.3}, {} bytes",
             out.display(),
             report.episodes,
             report.steps,
             report.bytes
-        );
+        ))?;
     }
     Ok(())
 }

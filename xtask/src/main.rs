@@ -9,8 +9,9 @@
 //! It may depend on any herd crate; nothing depends on it. It is the only crate that uses
 //! `anyhow` and `clap`. Ctrl-C or SIGTERM stops `train` after its current cycle with its state
 //! saved (exit 130, the resume command printed); a second one exits at once. Commands that
-//! write refuse an existing target unless `--overwrite` and never write over their input; a
-//! closed standard output ends the process quietly (SIGPIPE). Limitations: several processes
+//! write refuse an existing target unless `--overwrite` and never write over their input; all
+//! printing goes through `output`: a closed standard output stops the printing quietly (the
+//! command still finishes with its own status), a full one is an error. Limitations: several processes
 //! only through MPI (`train --workers N`, feature `mpi`: see `workers`); other commands stop
 //! at once on Ctrl-C (their files are written atomically).
 
@@ -63,23 +64,10 @@ enum Command {
 }
 
 fn main() {
-    restore_sigpipe();
     let stop = signals::install();
     if let Err(e) = run(Cli::parse(), stop) {
-        eprintln!("error: {e:#}");
+        output::eprint(format_args!("error: {e:#}"));
         std::process::exit(1);
-    }
-}
-
-/// Rust ignores SIGPIPE, so printing into a closed pipe (`cargo xtask inspect F | true`)
-/// would panic; with the default action restored the process ends quietly on it, as a Unix
-/// tool does (POSIX.1-2017, `signal.h`: the default action of SIGPIPE terminates the process).
-fn restore_sigpipe() {
-    #[cfg(unix)]
-    // SAFETY: called first in `main`, before any other thread exists; `signal` with `SIG_DFL`
-    // installs no handler code and touches no Rust state.
-    unsafe {
-        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
 }
 

@@ -3,6 +3,7 @@
 //! inputs; and printing that survives a closed or full standard output.
 
 use std::io::Write;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::path::Path;
 
 use anyhow::{Result, bail};
@@ -58,13 +59,31 @@ fn same_file(a: &Path, b: &Path) -> bool {
     }
 }
 
-/// Prints `text` and a newline to standard output; a write error (a full disk behind a
-/// redirection) is an error naming standard output instead of a panic. A closed pipe never
-/// gets here: `main` restores the default SIGPIPE action, so the process ends quietly as a
-/// Unix tool does.
+/// Set once standard output turned out to be a closed pipe: nothing more is printed there.
+static STDOUT_CLOSED: AtomicBool = AtomicBool::new(false);
+
+/// Prints `text` and a newline to standard output. A closed pipe (`… | head -1`) stops the
+/// printing quietly: this and every later call return `Ok` without writing, so the command
+/// finishes its work and exits with its own status. Any other write error (a full disk
+/// behind a redirection, `> /dev/full`) is an error naming standard output. Never a panic.
 pub fn print(text: impl std::fmt::Display) -> Result<()> {
+    if STDOUT_CLOSED.load(Ordering::Relaxed) {
+        return Ok(());
+    }
     let mut out = std::io::stdout().lock();
-    writeln!(out, "{text}")
-        .and_then(|()| out.flush())
-        .map_err(|e| anyhow::anyhow!("cannot write to standard output: {e}"))
+    match writeln!(out, "{text}").and_then(|()| out.flush()) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {
+            STDOUT_CLOSED.store(true, Ordering::Relaxed);
+            Ok(())
+        }
+        Err(e) => Err(anyhow::anyhow!("cannot write to standard output: {e}")),
+    }
+}
+
+/// Prints `text` and a newline to standard error, for progress and warnings. A write error
+/// is dropped: there is nowhere left to report it, and a message must never end the process.
+pub fn eprint(text: impl std::fmt::Display) {
+    let mut err = std::io::stderr().lock();
+    let _ = writeln!(err, "{text}").and_then(|()| err.flush());
 }

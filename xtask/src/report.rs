@@ -53,16 +53,15 @@ pub fn plot(args: PlotArgs) -> Result<()> {
         std::fs::create_dir_all(parent)?;
     }
     herd_runner::plot::overlay_runs(&parsed, &args.metric, &args.x, &args.out, &args.metric)?;
-    println!("wrote {}", args.out.display());
+    crate::output::print(format_args!("wrote {}", args.out.display()))?;
     Ok(())
 }
 
 /// Runs `cargo xtask table`.
 pub fn table(args: TableArgs) -> Result<()> {
     let groups = load_groups(&args.groups)?;
-    print!(
-        "{}",
-        herd_runner::summary::markdown_table(&groups, &args.metric, &args.epochs, args.reach)?
-    );
+    let table =
+        herd_runner::summary::markdown_table(&groups, &args.metric, &args.epochs, args.reach)?;
+    crate::output::print(table.trim_end_matches('\n'))?;
     Ok(())
 }
