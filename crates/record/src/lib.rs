@@ -19,6 +19,8 @@
 //! * [`import_npz`] / [`export_npz`] — the reference `.npz` demo format: its numeric layout,
 //!   and its own pickled layout (lists of per-step dicts) through [`pickle`], a restricted
 //!   unpickler that never executes anything and admits only numpy arrays and plain values.
+//! * [`temp`] — the names of the temporary files of atomic writes
+//!   (`.NAME.herd-tmp-PID-RAND`); a write removes those that killed writers of its target left.
 //! * [`inspect`] → [`Summary`] (with `Display`) for `cargo xtask inspect`; `bench::run` (feature
 //!   `bench`) for `cargo xtask bench`.
 //!
@@ -82,6 +84,7 @@ mod npz;
 pub mod pickle;
 mod reader;
 mod scene;
+pub mod temp;
 mod writer;
 
 pub use error::{RecordError, SkipReason};

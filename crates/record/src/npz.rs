@@ -34,7 +34,7 @@
 //! uncompressed, with a fixed 1980-01-01 timestamp so the same episodes give the same bytes.
 
 use std::io::{Read, Write};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::rc::Rc;
 
 use herd_core::Episode;
@@ -855,14 +855,26 @@ pub fn export_npz(path: &Path, episodes: &[Episode]) -> Result<(), RecordError> 
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let temp_path: PathBuf =
-        path.with_file_name(format!(".{file_name}.{}.tmp", std::process::id()));
-    let result = (|| -> Result<(), RecordError> {
-        let file = std::fs::File::create(&temp_path).map_err(|source| RecordError::Io {
-            path: temp_path.clone(),
+    let dir = match path.parent() {
+        Some(parent) if !parent.as_os_str().is_empty() => parent,
+        _ => Path::new("."),
+    };
+    crate::temp::remove_stale_and_say(path);
+    let prefix = crate::temp::prefix(&file_name);
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(&prefix);
+    // The finished file gets the permissions of any new file, not the temporary's 0o600.
+    #[cfg(unix)]
+    builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
+    let (file, temp_path) = builder
+        .tempfile_in(dir)
+        .and_then(|f| f.keep().map_err(|e| e.error))
+        .map_err(|source| RecordError::Io {
+            path: dir.join(format!("{prefix}*")),
             action: "create",
             source,
         })?;
+    let result = (|| -> Result<(), RecordError> {
         let mut zip = ZipWriter::new(std::io::BufWriter::new(file));
         let options = FileOptions::default()
             .compression_method(CompressionMethod::Stored)

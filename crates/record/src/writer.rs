@@ -64,11 +64,14 @@ struct Channels {
 
 /// Writes episodes into one MCAP demo file (see `docs/demo-format.md`).
 ///
-/// The file is written under a temporary name in the same directory (`.<name>.<random>.tmp`)
-/// and renamed onto `path` by [`DemoWriter::finish`]; a writer dropped without `finish` (an
-/// error, a panic) removes its temporary file, and nothing ever leaves a partial file under
-/// `path`. `create` refuses a `path` that exists and is not a regular file (a directory, a
-/// device node such as `/dev/null`), whose directory entry the rename would replace.
+/// The file is written under a temporary name in the same directory
+/// (`.<name>.herd-tmp-<pid>-<random>`, see [`crate::temp`]) and renamed onto `path` by
+/// [`DemoWriter::finish`]; a writer dropped without `finish` (an error, a panic) removes its
+/// temporary file, and nothing ever leaves a partial file under `path`. A process killed
+/// outright cannot: `create` first removes such leftovers of writers of `path` that no
+/// longer run, saying so on standard error. `create` refuses a `path` that exists and is
+/// not a regular file (a directory, a device node such as `/dev/null`), whose directory
+/// entry the rename would replace.
 /// The output depends only on the metadata, the episodes, seeds and scenes: no wall-clock
 /// time goes into the file, and zstd runs single-threaded.
 pub struct DemoWriter {
@@ -123,15 +126,16 @@ impl DemoWriter {
             Some(parent) if !parent.as_os_str().is_empty() => parent,
             _ => Path::new("."),
         };
-        let prefix = format!(".{file_name}.");
+        crate::temp::remove_stale_and_say(path);
+        let prefix = crate::temp::prefix(&file_name);
         let mut builder = tempfile::Builder::new();
-        builder.prefix(&prefix).suffix(".tmp");
+        builder.prefix(&prefix);
         // The finished file gets the permissions of any new file (0o666 less the umask), not
         // the temporary file's private 0o600.
         #[cfg(unix)]
         builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
         let file = builder.tempfile_in(dir).map_err(|source| RecordError::Io {
-            path: dir.join(format!(".{file_name}.*.tmp")),
+            path: dir.join(format!("{prefix}*")),
             action: "create",
             source,
         })?;
