@@ -74,10 +74,10 @@ fn ensure_demos(cfg: &TrainConfig, json: bool) -> Result<()> {
         std::fs::create_dir_all(parent)?;
     }
     if !json {
-        println!(
+        crate::output::print(format_args!(
             "{} is missing: generating {n} demos (seed {GENERATED_DEMOS_SEED})",
             demos.file.display()
-        );
+        ))?;
     }
     let summary = match &cfg.env {
         herd_runner::config::EnvConfig::Arm(arm) => herd_demos::gen_demos_with_config(
@@ -104,12 +104,12 @@ fn ensure_demos(cfg: &TrainConfig, json: bool) -> Result<()> {
         ),
     };
     if !json {
-        println!(
+        crate::output::print(format_args!(
             "generated {} ({} demos, demonstrator success {:.3})",
             demos.file.display(),
             summary.episodes,
             summary.success_rate
-        );
+        ))?;
     }
     Ok(())
 }
@@ -117,20 +117,25 @@ fn ensure_demos(cfg: &TrainConfig, json: bool) -> Result<()> {
 /// Test-only: `HERD_TEST_PAUSE_AT=<point>:<n>` pauses the run the `n`-th time it reaches
 /// the named point of the loop (see `herd_runner::train::Hook`), printing
 /// `herd-test: paused at <point>` on stderr, until a stop is requested (Ctrl-C) or the
-/// process is killed. The kill and Ctrl-C tests of `xtask/tests` use it; nothing else may.
+/// process is killed; `<point>:<n>:hold` pauses until the process ends (a kill or a second
+/// Ctrl-C). The kill and Ctrl-C tests of `xtask/tests` use it; nothing else may.
 fn test_pause_hook(stop: Arc<AtomicBool>) -> Result<Hook> {
     let Ok(spec) = std::env::var("HERD_TEST_PAUSE_AT") else {
         return Ok(Hook::default());
     };
+    let (spec, hold) = match spec.strip_suffix(":hold") {
+        Some(rest) => (rest, true),
+        None => (spec.as_str(), false),
+    };
     let (point, n) = spec
         .rsplit_once(':')
         .and_then(|(p, n)| Some((p.to_string(), n.parse::<usize>().ok()?)))
-        .context("HERD_TEST_PAUSE_AT must be <point>:<n>")?;
+        .context("HERD_TEST_PAUSE_AT must be <point>:<n> or <point>:<n>:hold")?;
     let seen = AtomicUsize::new(0);
     Ok(Hook::new(Arc::new(move |at: &str| {
         if at == point && seen.fetch_add(1, Ordering::SeqCst) + 1 == n {
-            eprintln!("herd-test: paused at {at}");
-            while !stop.load(Ordering::SeqCst) {
+            crate::output::eprint(format_args!("herd-test: paused at {at}"));
+            while hold || !stop.load(Ordering::SeqCst) {
                 std::thread::sleep(std::time::Duration::from_millis(10));
             }
         }
@@ -205,14 +210,17 @@ pub fn run(args: TrainArgs, stop: Arc<AtomicBool>) -> Result<()> {
             state,
         }) => {
             if rank == 0 {
-                eprintln!(
+                crate::output::eprint(format_args!(
                     "stopped after epoch {epoch} cycle {cycle}; state saved in {}",
                     state.display()
-                );
-                println!(
+                ));
+                // The state is saved whatever happens to standard output: exit 130 still.
+                if let Err(e) = crate::output::print(format_args!(
                     "resume with: cargo xtask train --resume {}",
                     run_dir.display()
-                );
+                )) {
+                    crate::output::eprint(format_args!("error: {e:#}"));
+                }
             }
             std::process::exit(130);
         }
@@ -226,36 +234,36 @@ pub fn run(args: TrainArgs, stop: Arc<AtomicBool>) -> Result<()> {
         return Ok(());
     }
     if json && !default_job {
-        println!("{}", serde_json::to_string(&summary)?);
+        crate::output::print(format_args!("{}", serde_json::to_string(&summary)?))?;
     } else if !json {
         let figures = match (summary.success_rate, summary.mean_return) {
             (Some(s), Some(r)) => format!("test success {s:.3}, mean return {r:.2}"),
             _ => "no test episodes".to_string(),
         };
-        println!(
+        crate::output::print(format_args!(
             "{}: {figures} after {} epochs, {} env steps, {:.1} s -> {}",
             config.display(),
             summary.epochs,
             summary.env_steps,
             summary.wall_s,
             summary.run_dir.display()
-        );
+        ))?;
     }
     if default_job {
         let best = run_dir.join("best.safetensors");
         let eval = herd_runner::eval::evaluate(&best, 100, cfg.training.seed + 7)?;
         if json {
-            println!(
+            crate::output::print(format_args!(
                 "{}",
                 serde_json::to_string(&serde_json::json!({ "train": summary, "eval": eval }))?
-            );
+            ))?;
         } else {
-            println!(
+            crate::output::print(format_args!(
                 "best checkpoint: success {:.3} over {} evaluation episodes; curve in {}",
                 eval.success_rate,
                 eval.episodes,
                 run_dir.join("learning_curve.png").display()
-            );
+            ))?;
         }
     }
     Ok(())

@@ -96,7 +96,7 @@ fn gen_demos_refuses_an_existing_file_unless_overwrite_and_never_a_device() {
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
-    assert!(names.iter().all(|n| !n.ends_with(".tmp")), "{names:?}");
+    assert!(names.iter().all(|n| !n.contains(".herd-tmp-")), "{names:?}");
 }
 
 #[test]
@@ -157,48 +157,251 @@ fn eval_never_records_over_its_checkpoint_and_refuses_existing_files_and_zero_ep
 #[cfg(unix)]
 #[test]
 fn inspect_into_a_closed_or_full_stdout_does_not_panic() {
-    use std::os::unix::process::ExitStatusExt;
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("demos.mcap");
     assert!(gen_demos(&out, &[]).status.success());
 
-    // `cargo xtask inspect F | true`: the reader is gone before anything is written.
-    let (reader, writer) = std::io::pipe().unwrap();
-    drop(reader);
-    let output = Command::new(env!("CARGO_BIN_EXE_xtask"))
-        .args(["inspect", out.to_str().unwrap()])
-        .stdout(writer)
+    // `cargo xtask inspect F | true`: the reader is gone before anything is written. The
+    // printing stops quietly and the command keeps its own status.
+    let output = with_stdout(&["inspect", out.to_str().unwrap()], closed_pipe());
+    assert_no_panic(&output);
+    assert_eq!(output.status.code(), Some(0), "{:?}", output.status);
+
+    // `cargo xtask inspect F | head -c1` through a real shell pipeline; `pipefail` gives
+    // the status of xtask when head succeeded.
+    let output = Command::new("bash")
+        .args(["-c", "set -o pipefail; \"$0\" inspect \"$1\" | head -c1"])
+        .arg(env!("CARGO_BIN_EXE_xtask"))
+        .arg(&out)
         .output()
         .unwrap();
-    assert!(!stderr(&output).contains("panicked"), "{}", stderr(&output));
-    assert_eq!(
-        output.status.signal(),
-        Some(libc_sigpipe()),
-        "{:?}",
-        output.status
-    );
+    assert_no_panic(&output);
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    assert_eq!(output.stdout.len(), 1);
 
     // `> /dev/full`: a clear error and exit 1.
-    let full = std::fs::OpenOptions::new()
-        .write(true)
-        .open("/dev/full")
-        .unwrap();
-    let output = Command::new(env!("CARGO_BIN_EXE_xtask"))
-        .args(["inspect", out.to_str().unwrap()])
-        .stdout(full)
-        .output()
-        .unwrap();
-    assert_eq!(output.status.code(), Some(1), "{}", stderr(&output));
-    assert!(
-        stderr(&output).contains("cannot write to standard output"),
-        "{}",
-        stderr(&output)
-    );
-    assert!(!stderr(&output).contains("panicked"), "{}", stderr(&output));
+    let output = with_stdout(&["inspect", out.to_str().unwrap()], dev_full());
+    assert_full_stdout_error(&output);
 }
 
-/// SIGPIPE's number on Linux and the BSDs (POSIX leaves it to the system; both use 13).
+/// A tiny DQN + HER bit-flipping run: seconds in the test profile.
+const TINY_TRAIN: &str = "[env]\nkind = \"bit_flip\"\nn = 4\n[algo]\nkind = \"dqn\"\nhidden = [8]\n[her]\nstrategy = \"future\"\n[exploration]\nrandom_eps = 0.2\n[training]\nn_epochs = 2\nn_cycles = 1\nn_batches = 1\nbatch_size = 8\nbuffer_size = 200\nn_test_rollouts = 2\nseed = 1\n";
+
 #[cfg(unix)]
-fn libc_sigpipe() -> i32 {
-    13
+#[test]
+fn train_plot_and_table_survive_a_closed_or_full_stdout() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = dir.path().join("tiny.toml");
+    std::fs::write(&config, TINY_TRAIN).unwrap();
+    let config = config.to_str().unwrap();
+
+    // `train --json | head -1` through a real pipeline: one JSON line, exit 0.
+    let run = dir.path().join("run");
+    let output = Command::new("bash")
+        .args(["-c", "set -o pipefail; \"$0\" \"$@\" | head -1"])
+        .arg(env!("CARGO_BIN_EXE_xtask"))
+        .args(["train", "--json", "--config", config, "--run-dir"])
+        .arg(&run)
+        .output()
+        .unwrap();
+    assert_no_panic(&output);
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    let line = String::from_utf8(output.stdout).unwrap();
+    assert_eq!(line.lines().count(), 1, "{line}");
+    let summary: serde_json::Value = serde_json::from_str(line.trim()).unwrap();
+    assert_eq!(summary["epochs"], 2, "{line}");
+
+    // `train` into a pipe closed before it starts: the run still finishes, exit 0.
+    let closed_run = dir.path().join("closed");
+    let output = with_stdout(
+        &[
+            "train",
+            "--config",
+            config,
+            "--run-dir",
+            closed_run.to_str().unwrap(),
+        ],
+        closed_pipe(),
+    );
+    assert_no_panic(&output);
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    assert!(closed_run.join("best.safetensors").exists());
+    assert!(closed_run.join("progress.csv").exists());
+
+    // `train > /dev/full`: the run finishes and its summary cannot be printed: exit 1.
+    let full_run = dir.path().join("full");
+    let output = with_stdout(
+        &[
+            "train",
+            "--config",
+            config,
+            "--run-dir",
+            full_run.to_str().unwrap(),
+        ],
+        dev_full(),
+    );
+    assert_full_stdout_error(&output);
+    assert!(full_run.join("best.safetensors").exists());
+
+    // `plot` and `table` over the run.
+    let run = run.to_str().unwrap();
+    let png = dir.path().join("overlay.png");
+    let plot = ["plot", run, "--out", png.to_str().unwrap()];
+    let output = with_stdout(&plot, closed_pipe());
+    assert_no_panic(&output);
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    assert!(png.exists());
+    assert_full_stdout_error(&with_stdout(&plot, dev_full()));
+    let table = ["table", run, "--epochs", "1,2"];
+    let output = with_stdout(&table, closed_pipe());
+    assert_no_panic(&output);
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    assert_full_stdout_error(&with_stdout(&table, dev_full()));
+}
+
+#[cfg(unix)]
+#[test]
+fn bench_survives_a_closed_or_full_stdout() {
+    let bench = [
+        "bench",
+        "--learner-only",
+        "--json",
+        "--seconds",
+        "0.01",
+    ];
+    let output = with_stdout(&bench, closed_pipe());
+    assert_no_panic(&output);
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    assert_full_stdout_error(&with_stdout(&bench, dev_full()));
+}
+
+fn with_stdout(args: &[&str], stdout: impl Into<std::process::Stdio>) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .args(args)
+        .stdout(stdout)
+        .output()
+        .expect("xtask runs")
+}
+
+/// The write end of a pipe whose read end is already closed (`… | true`).
+fn closed_pipe() -> std::io::PipeWriter {
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    writer
+}
+
+/// `/dev/full`: every write fails with "no space left on device".
+fn dev_full() -> std::fs::File {
+    std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/full")
+        .unwrap()
+}
+
+fn assert_no_panic(output: &Output) {
+    assert!(!stderr(output).contains("panicked"), "{}", stderr(output));
+    #[cfg(unix)]
+    {
+        use std::os::unix::process::ExitStatusExt;
+        assert_eq!(output.status.signal(), None, "{:?}", output.status);
+    }
+}
+
+fn assert_full_stdout_error(output: &Output) {
+    assert_no_panic(output);
+    assert_eq!(output.status.code(), Some(1), "{}", stderr(output));
+    assert!(
+        stderr(output).contains("cannot write to standard output"),
+        "{}",
+        stderr(output)
+    );
+}
+
+/// `gen-demos` killed by SIGKILL while it writes leaves its temporary file
+/// (`.<name>.herd-tmp-<pid>-<random>`); the next write of the same target removes it and
+/// says so, but never a temporary file of a running process, of another target or of
+/// another shape.
+#[cfg(unix)]
+#[test]
+fn a_temporary_file_left_by_a_killed_gen_demos_is_removed_by_the_next_write() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("demos.mcap");
+    let temporaries = || -> Vec<std::path::PathBuf> {
+        std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| {
+                p.file_name()
+                    .unwrap()
+                    .to_string_lossy()
+                    .starts_with(".demos.mcap.herd-tmp-")
+            })
+            .collect()
+    };
+    // Long enough a write that the temporary file is seen before it is renamed.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .args([
+            "gen-demos",
+            "--task",
+            "driving",
+            "--n",
+            "400",
+            "--driving-steps",
+            "1000",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let pid = child.id();
+    let start = std::time::Instant::now();
+    let left = loop {
+        let found = temporaries();
+        if !found.is_empty() {
+            child.kill().unwrap(); // SIGKILL
+            child.wait().unwrap();
+            break found;
+        }
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "gen-demos ended before its temporary file was seen"
+        );
+        assert!(start.elapsed().as_secs() < 300, "no temporary file appeared");
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    };
+    assert_eq!(left.len(), 1, "{left:?}");
+    let name = left[0].file_name().unwrap().to_string_lossy().into_owned();
+    assert!(
+        name.starts_with(&format!(".demos.mcap.herd-tmp-{pid}-")),
+        "{name}"
+    );
+    assert!(left[0].exists(), "SIGKILL leaves the temporary file");
+    assert!(!out.exists(), "no partial file under the final name");
+
+    // Files that must stay: a live process's temporary file of the same target (this test
+    // process is alive), a dead writer's file of another target, an old-style name.
+    let live = dir
+        .path()
+        .join(format!(".demos.mcap.herd-tmp-{}-keepme", std::process::id()));
+    let other = dir.path().join(format!(".other.mcap.herd-tmp-{pid}-keepme"));
+    let unrelated = dir.path().join(format!(".demos.mcap.{pid}.tmp"));
+    for path in [&live, &other, &unrelated] {
+        std::fs::write(path, b"not gen-demos's to remove").unwrap();
+    }
+
+    let again = gen_demos(&out, &[]);
+    assert!(again.status.success(), "{}", stderr(&again));
+    assert!(
+        stderr(&again).contains(&format!("removed {}", left[0].display())),
+        "{}",
+        stderr(&again)
+    );
+    assert!(!left[0].exists());
+    assert!(out.exists());
+    for path in [&live, &other, &unrelated] {
+        assert!(path.exists(), "{} was removed", path.display());
+    }
+    assert_eq!(temporaries(), vec![live]);
 }

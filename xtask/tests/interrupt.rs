@@ -1,0 +1,151 @@
+//! A second Ctrl-C ends `cargo xtask train` at once with status 130, even in the middle of a
+//! state write; the last complete `state.herd` stays and `--resume` finishes the run exactly
+//! as an uninterrupted one. The run is held in the write through the test-only
+//! `HERD_TEST_PAUSE_AT=<point>:<n>:hold` hook, which the first Ctrl-C does not release.
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+fn xtask() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_xtask"));
+    c.current_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join(".."));
+    c
+}
+
+fn run_ok(args: &[&str]) {
+    let out = xtask().args(args).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{args:?}: {}\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+fn sigint(pid: u32) {
+    let status = Command::new("kill")
+        .args(["-INT", &pid.to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+}
+
+/// Reads stderr lines until one contains `what`; the lines seen go into `seen`.
+fn wait_for(stderr: &mut impl BufRead, what: &str, seen: &mut Vec<String>) {
+    loop {
+        let mut line = String::new();
+        assert!(
+            stderr.read_line(&mut line).unwrap() > 0,
+            "the run ended before printing {what:?}:\n{}",
+            seen.join("")
+        );
+        let found = line.contains(what);
+        seen.push(line);
+        if found {
+            return;
+        }
+    }
+}
+
+fn files(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
+/// `progress.csv` without its wall-time column (the fifth).
+fn csv_without_wall_time(dir: &Path) -> String {
+    std::fs::read_to_string(dir.join("progress.csv"))
+        .unwrap()
+        .lines()
+        .map(|l| {
+            let mut cells: Vec<&str> = l.split(',').collect();
+            cells.remove(4);
+            cells.join(",")
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+#[cfg(unix)]
+#[test]
+fn a_second_ctrl_c_exits_at_once_and_the_last_complete_state_resumes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let config = tmp.path().join("bitflip.toml");
+    std::fs::write(
+        &config,
+        "[env]\nkind = \"bit_flip\"\nn = 5\n[algo]\nkind = \"dqn\"\nhidden = [8]\n[her]\nstrategy = \"future\"\n[exploration]\nrandom_eps = 0.2\n[training]\nn_epochs = 3\nn_cycles = 2\nn_batches = 2\nbatch_size = 8\nbuffer_size = 1000\nn_test_rollouts = 2\nseed = 3\nsave_every = 1\n",
+    )
+    .unwrap();
+    let config = config.to_str().unwrap().to_string();
+    let (reference, stopped): (PathBuf, PathBuf) =
+        (tmp.path().join("reference"), tmp.path().join("stopped"));
+    run_ok(&[
+        "train",
+        "--config",
+        &config,
+        "--run-dir",
+        reference.to_str().unwrap(),
+    ]);
+
+    // Held inside the second state write (epoch 2): its temporary file is complete, not
+    // yet renamed; the state of epoch 1 is the last complete one.
+    let mut child = xtask()
+        .args([
+            "train",
+            "--config",
+            &config,
+            "--run-dir",
+            stopped.to_str().unwrap(),
+        ])
+        .env("HERD_TEST_PAUSE_AT", "state.write:2:hold")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stderr = BufReader::new(child.stderr.take().unwrap());
+    let mut seen = Vec::new();
+    wait_for(&mut stderr, "herd-test: paused at state.write", &mut seen);
+    let complete = std::fs::read(stopped.join("state.herd")).unwrap();
+    assert!(stopped.join("state.herd.tmp").exists(), "{:?}", files(&stopped));
+
+    sigint(child.id());
+    wait_for(&mut stderr, "press Ctrl-C again to exit at once", &mut seen);
+    // Still held: the first Ctrl-C waits for the cycle to end.
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    assert!(child.try_wait().unwrap().is_none(), "the first Ctrl-C ended the run");
+    sigint(child.id());
+    let start = std::time::Instant::now();
+    let status = child.wait().unwrap();
+    assert!(start.elapsed().as_secs() < 10, "the second Ctrl-C did not exit at once");
+    assert_eq!(status.code(), Some(130), "{status:?}");
+
+    // The unfinished write's temporary file is gone, the last complete state is intact.
+    assert!(
+        files(&stopped).iter().all(|n| !n.ends_with(".tmp")),
+        "{:?}",
+        files(&stopped)
+    );
+    assert_eq!(std::fs::read(stopped.join("state.herd")).unwrap(), complete);
+
+    // It resumes and ends as the uninterrupted run did.
+    run_ok(&["train", "--resume", stopped.to_str().unwrap()]);
+    assert_eq!(files(&reference), files(&stopped));
+    assert_eq!(
+        csv_without_wall_time(&reference),
+        csv_without_wall_time(&stopped)
+    );
+    for name in files(&reference) {
+        if name.ends_with(".safetensors") {
+            assert!(
+                std::fs::read(reference.join(&name)).unwrap()
+                    == std::fs::read(stopped.join(&name)).unwrap(),
+                "{name} differs after resuming"
+            );
+        }
+    }
+}
