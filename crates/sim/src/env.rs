@@ -513,7 +513,9 @@ impl ArmEnv {
     }
 
     /// Motor targets: the commanded posture plus the gravity feed-forward (`tau / stiffness`).
-    fn apply_motor_targets(&mut self) {
+    /// Sets the motor targets of the next physics step; `false` (and nothing set) when a
+    /// target is not finite, which only a diverging world produces.
+    fn apply_motor_targets(&mut self) -> bool {
         let stiffness = self.config.gains.arm_stiffness;
         let gravity = self.world.gravity_torques();
         let targets: Vec<f64> = self
@@ -523,13 +525,21 @@ impl ArmEnv {
             .zip(&gravity)
             .map(|(q, t)| q + t / stiffness)
             .collect();
+        // The motors take f32 targets: one beyond f32 is as unusable as a NaN.
+        if targets.iter().any(|t| !(t.abs() <= f32::MAX as f64)) {
+            return false;
+        }
         self.world.set_arm_targets(&targets);
         let step = self.config.gains.finger_speed * self.config.physics.control_period
             / self.config.physics.substeps as f64;
         let gap = self.state.finger_command - self.state.finger_target;
         self.state.finger_target += gap.clamp(-step, step);
         let f = self.state.finger_target;
+        if !f.is_finite() {
+            return false;
+        }
         self.world.set_finger_targets([f, f]);
+        true
     }
 
     fn step_inner(&mut self, action: &[f32]) -> Step {
@@ -593,9 +603,22 @@ impl ArmEnv {
                 self.state.tool_target = self.gripper_position();
             }
         }
+        // A robot file can be legal in every value and still make the physics diverge (a
+        // joint origin that buries the arm in the table, say). rapier does not check its
+        // state, and a non-finite pose or velocity fed into its next step makes it panic
+        // (its broad phase asserts on the bounding boxes), so the state is checked after
+        // every substep and a diverged episode stops stepping: the step reports
+        // `info.diverged` with the last finite observation.
         for _ in 0..self.config.physics.substeps {
-            self.apply_motor_targets();
+            if !self.apply_motor_targets() {
+                self.state.diverged = true;
+                return self.diverged_step();
+            }
             self.world.step();
+            if !self.world.is_finite() {
+                self.state.diverged = true;
+                return self.diverged_step();
+            }
         }
         self.state.steps += 1;
         let truncated = self.state.steps >= self.spec.max_episode_steps;
@@ -672,7 +695,9 @@ impl Env for ArmEnv {
         };
         self.state.finger_target = self.state.finger_command;
         self.sample_objects_and_goal();
-        self.apply_motor_targets();
+        if !self.apply_motor_targets() {
+            self.state.diverged = true;
+        }
         let obs = self.observe();
         self.state.last_obs = (
             obs.observation.clone(),

@@ -337,18 +337,24 @@ impl World {
         self.physics.step();
     }
 
+    /// Whether every body has a finite pose and velocity, each component within ±1e6 (m,
+    /// m/s, rad/s): beyond that the next f32 step overflows or loses all precision.
+    pub fn is_finite(&self) -> bool {
+        const LIMIT: f64 = 1e6;
+        let small = |v: [f64; 3]| v.iter().all(|x| x.abs() <= LIMIT);
+        self.physics.bodies.iter().all(|(_, body)| {
+            body.position().is_finite()
+                && small(v3(body.translation()))
+                && small(v3(body.linvel()))
+                && small(v3(body.angvel()))
+        })
+    }
+
     /// Whether every dynamic body has a finite pose and velocity and every object is in the
     /// world box with a speed below `max_speed`.
     pub fn is_valid(&self, max_speed: f64) -> bool {
-        for (_, body) in self.physics.bodies.iter() {
-            if !body.position().is_finite()
-                || !body.linvel().is_finite()
-                || !body.angvel().is_finite()
-            {
-                return false;
-            }
-        }
-        self.objects.iter().all(|&h| {
+        self.is_finite()
+            && self.objects.iter().all(|&h| {
             let body = &self.physics.bodies[h];
             let p = body.translation();
             p.x.abs() < 3.0
