@@ -46,12 +46,18 @@ pub fn run(args: BenchArgs) -> Result<()> {
         match TorchPeer::start(args.python.clone()) {
             Ok(peer) => {
                 if !as_json {
-                    crate::output::eprint(format_args!("PyTorch {} ({})", peer.version, peer.python.display()));
+                    crate::output::eprint(format_args!(
+                        "PyTorch {} ({})",
+                        peer.version,
+                        peer.python.display()
+                    ));
                 }
                 Some(peer)
             }
             Err(e) => {
-                crate::output::eprint(format_args!("no PyTorch to compare with: {e:#}; printing the sgemm figure instead"));
+                crate::output::eprint(format_args!(
+                    "no PyTorch to compare with: {e:#}; printing the sgemm figure instead"
+                ));
                 None
             }
         }

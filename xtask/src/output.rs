@@ -3,8 +3,8 @@
 //! inputs; and printing that survives a closed or full standard output.
 
 use std::io::Write;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::{Result, bail};
 

@@ -42,7 +42,9 @@ pub fn install() -> Arc<AtomicBool> {
             remove_temporary_files();
             std::process::exit(130);
         }
-        crate::output::eprint("stopping after the current cycle (press Ctrl-C again to exit at once)");
+        crate::output::eprint(
+            "stopping after the current cycle (press Ctrl-C again to exit at once)",
+        );
     });
     if let Err(e) = result {
         crate::output::eprint(format_args!("warning: no Ctrl-C handler: {e}"));

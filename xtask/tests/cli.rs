@@ -262,13 +262,7 @@ fn train_plot_and_table_survive_a_closed_or_full_stdout() {
 #[cfg(unix)]
 #[test]
 fn bench_survives_a_closed_or_full_stdout() {
-    let bench = [
-        "bench",
-        "--learner-only",
-        "--json",
-        "--seconds",
-        "0.01",
-    ];
+    let bench = ["bench", "--learner-only", "--json", "--seconds", "0.01"];
     let output = with_stdout(&bench, closed_pipe());
     assert_no_panic(&output);
     assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
@@ -368,7 +362,10 @@ fn a_temporary_file_left_by_a_killed_gen_demos_is_removed_by_the_next_write() {
             child.try_wait().unwrap().is_none(),
             "gen-demos ended before its temporary file was seen"
         );
-        assert!(start.elapsed().as_secs() < 300, "no temporary file appeared");
+        assert!(
+            start.elapsed().as_secs() < 300,
+            "no temporary file appeared"
+        );
         std::thread::sleep(std::time::Duration::from_millis(2));
     };
     assert_eq!(left.len(), 1, "{left:?}");
@@ -382,10 +379,13 @@ fn a_temporary_file_left_by_a_killed_gen_demos_is_removed_by_the_next_write() {
 
     // Files that must stay: a live process's temporary file of the same target (this test
     // process is alive), a dead writer's file of another target, an old-style name.
-    let live = dir
+    let live = dir.path().join(format!(
+        ".demos.mcap.herd-tmp-{}-keepme",
+        std::process::id()
+    ));
+    let other = dir
         .path()
-        .join(format!(".demos.mcap.herd-tmp-{}-keepme", std::process::id()));
-    let other = dir.path().join(format!(".other.mcap.herd-tmp-{pid}-keepme"));
+        .join(format!(".other.mcap.herd-tmp-{pid}-keepme"));
     let unrelated = dir.path().join(format!(".demos.mcap.{pid}.tmp"));
     for path in [&live, &other, &unrelated] {
         std::fs::write(path, b"not gen-demos's to remove").unwrap();

@@ -111,17 +111,27 @@ fn a_second_ctrl_c_exits_at_once_and_the_last_complete_state_resumes() {
     let mut seen = Vec::new();
     wait_for(&mut stderr, "herd-test: paused at state.write", &mut seen);
     let complete = std::fs::read(stopped.join("state.herd")).unwrap();
-    assert!(stopped.join("state.herd.tmp").exists(), "{:?}", files(&stopped));
+    assert!(
+        stopped.join("state.herd.tmp").exists(),
+        "{:?}",
+        files(&stopped)
+    );
 
     sigint(child.id());
     wait_for(&mut stderr, "press Ctrl-C again to exit at once", &mut seen);
     // Still held: the first Ctrl-C waits for the cycle to end.
     std::thread::sleep(std::time::Duration::from_millis(300));
-    assert!(child.try_wait().unwrap().is_none(), "the first Ctrl-C ended the run");
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "the first Ctrl-C ended the run"
+    );
     sigint(child.id());
     let start = std::time::Instant::now();
     let status = child.wait().unwrap();
-    assert!(start.elapsed().as_secs() < 10, "the second Ctrl-C did not exit at once");
+    assert!(
+        start.elapsed().as_secs() < 10,
+        "the second Ctrl-C did not exit at once"
+    );
     assert_eq!(status.code(), Some(130), "{status:?}");
 
     // The unfinished write's temporary file is gone, the last complete state is intact.

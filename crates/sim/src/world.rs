@@ -355,14 +355,14 @@ impl World {
     pub fn is_valid(&self, max_speed: f64) -> bool {
         self.is_finite()
             && self.objects.iter().all(|&h| {
-            let body = &self.physics.bodies[h];
-            let p = body.translation();
-            p.x.abs() < 3.0
-                && p.y.abs() < 3.0
-                && p.z > -0.1
-                && p.z < 3.0
-                && (body.linvel().length() as f64) < max_speed
-        })
+                let body = &self.physics.bodies[h];
+                let p = body.translation();
+                p.x.abs() < 3.0
+                    && p.y.abs() < 3.0
+                    && p.z > -0.1
+                    && p.z < 3.0
+                    && (body.linvel().length() as f64) < max_speed
+            })
     }
 }
 
