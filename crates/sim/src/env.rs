@@ -526,7 +526,7 @@ impl ArmEnv {
             .map(|(q, t)| q + t / stiffness)
             .collect();
         // The motors take f32 targets: one beyond f32 is as unusable as a NaN.
-        if targets.iter().any(|t| !(t.abs() <= f32::MAX as f64)) {
+        if !targets.iter().all(|t| t.is_finite() && t.abs() <= f32::MAX as f64) {
             return false;
         }
         self.world.set_arm_targets(&targets);
@@ -605,10 +605,11 @@ impl ArmEnv {
         }
         // A robot file can be legal in every value and still make the physics diverge (a
         // joint origin that buries the arm in the table, say). rapier does not check its
-        // state, and a non-finite pose or velocity fed into its next step makes it panic
-        // (its broad phase asserts on the bounding boxes), so the state is checked after
-        // every substep and a diverged episode stops stepping: the step reports
-        // `info.diverged` with the last finite observation.
+        // state, and a non-finite one fed into its next step makes it panic (its joint
+        // motors clamp with bounds computed from the joint coordinate, and `f32::clamp`
+        // panics on NaN bounds), so the state is checked after every substep and a diverged
+        // episode stops stepping: the step reports `info.diverged` with the last finite
+        // observation.
         for _ in 0..self.config.physics.substeps {
             if !self.apply_motor_targets() {
                 self.state.diverged = true;

@@ -338,16 +338,29 @@ impl World {
     }
 
     /// Whether every body has a finite pose and velocity, each component within ±1e6 (m,
-    /// m/s, rad/s): beyond that the next f32 step overflows or loses all precision.
+    /// m/s, rad/s), and the arm finite joint coordinates and velocities within ±1e6: beyond
+    /// that the next f32 step overflows or loses all precision.
     pub fn is_finite(&self) -> bool {
         const LIMIT: f64 = 1e6;
         let small = |v: [f64; 3]| v.iter().all(|x| x.abs() <= LIMIT);
-        self.physics.bodies.iter().all(|(_, body)| {
+        let bodies = self.physics.bodies.iter().all(|(_, body)| {
             body.position().is_finite()
                 && small(v3(body.translation()))
                 && small(v3(body.linvel()))
                 && small(v3(body.angvel()))
-        })
+        });
+        // The arm's own state: its joint coordinates and generalized velocities, which the
+        // next step's motor constraints read (a NaN there panics in their clamp) before
+        // the link bodies' poses show it.
+        let mb = self.multibody();
+        bodies
+            && mb
+                .generalized_velocity()
+                .iter()
+                .all(|v| (*v as f64).abs() <= LIMIT)
+            && mb
+                .links()
+                .all(|l| l.joint().coords().iter().all(|c| c.is_finite()))
     }
 
     /// Whether every dynamic body has a finite pose and velocity and every object is in the
