@@ -3,7 +3,14 @@
 //!
 //! Every mutated input must give either episodes that validate or an error naming the file;
 //! never a panic. The default suite runs a few thousand cases in seconds; `HERD_LONG=1`
-//! runs fifty times as many.
+//! runs fifty times as many. A counting allocator measures the peak memory of a read against
+//! the archive's size (`the_peak_memory_of_a_read_is_a_small_multiple_of_the_archive`).
+
+#[path = "common/peak_alloc.rs"]
+mod peak_alloc;
+
+#[global_allocator]
+static ALLOC: peak_alloc::Counting = peak_alloc::Counting;
 
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
@@ -150,6 +157,77 @@ fn a_shape_larger_than_the_data_allocates_nothing() {
     )
     .unwrap_err();
     assert!(err.to_string().contains("truncated"), "{err}");
+}
+
+/// The most a read of an archive may hold, as a multiple of the decompressed bytes it may
+/// read (at most [`MAX_INFLATION`] times the archive, plus [`INFLATION_SLACK`]): those
+/// bytes, the decoded arrays and the episodes built from them.
+const PEAK_LIMIT: f64 = 4.0 * MAX_INFLATION as f64;
+
+#[test]
+fn the_peak_memory_of_a_read_is_a_small_multiple_of_the_archive() {
+    use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
+    let fixtures: Vec<Vec<u8>> = [
+        "reference_pick_place.npz",
+        "reference_pickled.npz",
+        "stacked_f64.npz",
+    ]
+    .iter()
+    .map(|name| fixture(name))
+    .collect();
+    let cases = cases(1000);
+    let mut runner = TestRunner::new_with_rng(
+        Config {
+            cases,
+            failure_persistence: None,
+            ..Config::default()
+        },
+        TestRng::from_seed(RngAlgorithm::ChaCha, &[5; 32]),
+    );
+    let worst = std::cell::Cell::new(0.0f64);
+    let worst_bytes = std::cell::Cell::new(0usize);
+    let start = std::time::Instant::now();
+    runner
+        .run(
+            &(0usize..3, any::<usize>(), mutation(), any::<bool>()),
+            |(f, entry_index, m, rezip)| {
+                // Either a mutated entry re-zipped (past the CRC) or mutated archive bytes.
+                let bytes = if rezip {
+                    let mut entries = entries(&fixtures[f]);
+                    let i = entry_index % entries.len();
+                    let m = aimed(&m, entries[i].1.len());
+                    entries[i].1 = apply(&entries[i].1, &m);
+                    archive(&entries, CompressionMethod::Deflated)
+                } else {
+                    apply(&fixtures[f], &m)
+                };
+                let (result, peak) =
+                    peak_alloc::peak_during(|| import_npz_bytes(Path::new(NAME), &bytes));
+                let ratio = peak as f64 / bytes.len().max(1) as f64;
+                worst.set(worst.get().max(ratio));
+                worst_bytes.set(worst_bytes.get().max(peak));
+                let bound = PEAK_LIMIT
+                    * (bytes.len() as f64 + INFLATION_SLACK as f64 / MAX_INFLATION as f64);
+                prop_assert!(
+                    peak as f64 <= bound,
+                    "held {peak} bytes for an archive of {}",
+                    bytes.len()
+                );
+                if let Err(e) = result {
+                    prop_assert!(e.to_string().contains(NAME), "{}", e);
+                }
+                Ok(())
+            },
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
+    eprintln!(
+        "fuzz npz memory: {cases} cases in {:.1} s, archives {}..{} bytes, peak held by one read {:.1} x the archive size ({} bytes at most)",
+        start.elapsed().as_secs_f64(),
+        fixtures.iter().map(Vec::len).min().unwrap(),
+        fixtures.iter().map(Vec::len).max().unwrap(),
+        worst.get(),
+        worst_bytes.get()
+    );
 }
 
 /// A mutation: overwrite bytes at positions (taken modulo the length), then maybe cut.
