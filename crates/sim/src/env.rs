@@ -607,16 +607,16 @@ impl ArmEnv {
         // joint origin that buries the arm in the table, say). rapier does not check its
         // state, and a non-finite one fed into its next step makes it panic (its joint
         // motors clamp with bounds computed from the joint coordinate, and `f32::clamp`
-        // panics on NaN bounds), so the state is checked after every substep and a diverged
-        // episode stops stepping: the step reports `info.diverged` with the last finite
-        // observation.
+        // panics on NaN bounds), so the state is checked after every substep, a panic inside
+        // one rapier step (finite to NaN within it) is caught at the step boundary as a last
+        // resort (`World::step`), and a diverged episode stops stepping: the step reports
+        // `info.diverged` with the last finite observation.
         for _ in 0..self.config.physics.substeps {
             if !self.apply_motor_targets() {
                 self.state.diverged = true;
                 return self.diverged_step();
             }
-            self.world.step();
-            if !self.world.is_finite() {
+            if !self.world.step() || !self.world.is_finite() {
                 self.state.diverged = true;
                 return self.diverged_step();
             }

@@ -332,9 +332,18 @@ impl World {
         }
     }
 
-    /// One physics step.
-    pub fn step(&mut self) {
-        self.physics.step();
+    /// One physics step; `false` when rapier panicked inside it.
+    ///
+    /// A last resort, documented in `docs/robustness.md`: the state is checked after every
+    /// step ([`World::is_finite`]), but a diverging robot can go from finite to NaN within
+    /// one rapier step, whose joint motor constraint then panics (`f32::clamp` with NaN
+    /// bounds). The panic is caught here, at the step boundary, and the world must not be
+    /// stepped again: the caller ends the episode as diverged, and a reset restores the
+    /// whole physics state from its snapshot. The panic message still goes through the
+    /// process's panic hook (stderr).
+    pub fn step(&mut self) -> bool {
+        let physics = &mut self.physics;
+        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| physics.step())).is_ok()
     }
 
     /// Whether every body has a finite pose and velocity, each component within ±1e6 (m,
