@@ -1,7 +1,7 @@
 //! Benchmark (not a test): the size and write time of a run's resume state with a full
 //! 1,000,000-transition replay buffer, against the wall time of one epoch at the config's
-//! settings (default `configs/pick_place.toml`: 50 cycles of 2 episodes and 40 updates of
-//! 256 rows). Run from the repository root on an idle machine:
+//! settings (default `configs/pick_place_bc.toml`, the default job's config: 50 cycles of 2
+//! episodes and 40 updates of 256 rows). Run from the repository root on an idle machine:
 //!
 //! `cargo run --release -p herd-runner --example state_bench [-- CONFIG]`
 
@@ -16,7 +16,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let config = std::env::args()
         .nth(1)
         .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from("configs/pick_place.toml"));
+        .unwrap_or_else(|| PathBuf::from("configs/pick_place_bc.toml"));
     let mut cfg = TrainConfig::load(&config)?;
     cfg.training.n_epochs = 1;
     cfg.training.state_every = 0;
@@ -42,7 +42,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
         let transitions = trainer.own_replay().len_transitions();
         let mut times = Vec::new();
-        for _ in 0..3 {
+        for _ in 0..5 {
             let start = Instant::now();
             trainer.write_state()?;
             times.push(start.elapsed().as_secs_f64());
@@ -57,11 +57,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
         encode.sort_by(f64::total_cmp);
         let size = std::fs::metadata(state_path(&dir, 0))?.len();
-        let write_s = times[1];
+        let write_s = times[2];
         println!(
-            "{}: epoch {epoch_s:.1} s; state with {transitions} transitions: {:.1} MB, written in {write_s:.3} s (median of 3; encoding and checksum {:.3} s) = {:.2} % of the epoch",
+            "{}: epoch {epoch_s:.1} s; state with {transitions} transitions: {:.1} MB, written in {write_s:.3} s (median of 5, range {:.3}..{:.3} s; encoding and checksum {:.3} s, median of 3) = {:.2} % of the epoch",
             config.display(),
             size as f64 / 1e6,
+            times[0],
+            times[4],
             encode[1],
             100.0 * write_s / epoch_s
         );
