@@ -332,31 +332,59 @@ impl World {
         }
     }
 
-    /// One physics step.
-    pub fn step(&mut self) {
-        self.physics.step();
+    /// One physics step; `false` when rapier panicked inside it.
+    ///
+    /// A last resort, documented in `docs/robustness.md`: the state is checked after every
+    /// step ([`World::is_finite`]), but a diverging robot can go from finite to NaN within
+    /// one rapier step, whose joint motor constraint then panics (`f32::clamp` with NaN
+    /// bounds). The panic is caught here, at the step boundary, and the world must not be
+    /// stepped again: the caller ends the episode as diverged, and a reset restores the
+    /// whole physics state from its snapshot. The panic message still goes through the
+    /// process's panic hook (stderr).
+    pub fn step(&mut self) -> bool {
+        let physics = &mut self.physics;
+        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| physics.step())).is_ok()
+    }
+
+    /// Whether every body has a finite pose and velocity, each component within ±1e6 (m,
+    /// m/s, rad/s), and the arm finite joint coordinates and velocities within ±1e6: beyond
+    /// that the next f32 step overflows or loses all precision.
+    pub fn is_finite(&self) -> bool {
+        const LIMIT: f64 = 1e6;
+        let small = |v: [f64; 3]| v.iter().all(|x| x.abs() <= LIMIT);
+        let bodies = self.physics.bodies.iter().all(|(_, body)| {
+            body.position().is_finite()
+                && small(v3(body.translation()))
+                && small(v3(body.linvel()))
+                && small(v3(body.angvel()))
+        });
+        // The arm's own state: its joint coordinates and generalized velocities, which the
+        // next step's motor constraints read (a NaN there panics in their clamp) before
+        // the link bodies' poses show it.
+        let mb = self.multibody();
+        bodies
+            && mb
+                .generalized_velocity()
+                .iter()
+                .all(|v| (*v as f64).abs() <= LIMIT)
+            && mb
+                .links()
+                .all(|l| l.joint().coords().iter().all(|c| c.is_finite()))
     }
 
     /// Whether every dynamic body has a finite pose and velocity and every object is in the
     /// world box with a speed below `max_speed`.
     pub fn is_valid(&self, max_speed: f64) -> bool {
-        for (_, body) in self.physics.bodies.iter() {
-            if !body.position().is_finite()
-                || !body.linvel().is_finite()
-                || !body.angvel().is_finite()
-            {
-                return false;
-            }
-        }
-        self.objects.iter().all(|&h| {
-            let body = &self.physics.bodies[h];
-            let p = body.translation();
-            p.x.abs() < 3.0
-                && p.y.abs() < 3.0
-                && p.z > -0.1
-                && p.z < 3.0
-                && (body.linvel().length() as f64) < max_speed
-        })
+        self.is_finite()
+            && self.objects.iter().all(|&h| {
+                let body = &self.physics.bodies[h];
+                let p = body.translation();
+                p.x.abs() < 3.0
+                    && p.y.abs() < 3.0
+                    && p.z > -0.1
+                    && p.z < 3.0
+                    && (body.linvel().length() as f64) < max_speed
+            })
     }
 }
 
