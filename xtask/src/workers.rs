@@ -10,8 +10,9 @@
 //!   cores (Open MPI refuses more ranks than cores otherwise), `--allow-run-as-root` when run
 //!   as root (Open MPI refuses root otherwise) and `--bind-to none` (Open MPI binds each rank
 //!   to one core by default, which would put all of a rank's threads on that core), and sets
-//!   `OMPI_MCA_mpi_yield_when_idle=1` unless it is set (waiting ranks yield their core
-//!   instead of spinning, which matters on a machine shared with other work).
+//!   `OMPI_MCA_mpi_yield_when_idle=1` unless it is set when the ranks' threads outnumber the
+//!   cores (waiting ranks then yield their core instead of spinning; with a core per thread
+//!   they spin, the faster wait).
 //! * **Rank** (under `mpirun`, started by the launcher or by a user with a hostfile): it joins
 //!   `MPI_COMM_WORLD` through `MpiCollective`; `--workers`, if given, must equal the world
 //!   size. The launcher is recognised by the variables it sets (`OMPI_COMM_WORLD_SIZE` for
@@ -155,6 +156,7 @@ const YIELD_VAR: &str = "OMPI_MCA_mpi_yield_when_idle";
 #[cfg(any(feature = "mpi", test))]
 fn mpirun_command(
     n: usize,
+    threads: usize,
     open_mpi: bool,
     as_root: bool,
     cores: usize,
@@ -170,10 +172,12 @@ fn mpirun_command(
             cmd.arg("--allow-run-as-root");
         }
         cmd.args(["--bind-to", "none"]);
-        // A rank waiting for the others gives its core away instead of spinning: on a
-        // machine shared with other work, spinning ranks made a 2-rank epoch 3× slower.
-        // The user's own setting wins.
-        if std::env::var_os(YIELD_VAR).is_none() {
+        // When the ranks' threads outnumber the cores, a rank waiting for the others gives
+        // its core away instead of spinning (4 ranks on 2 cores: spinning ranks burn the time
+        // slices the others need). With a core per thread, spinning is the faster wait: one
+        // epoch of 2 ranks × 1 thread on 2 cores took 17.6 s spinning and 38.4 s yielding
+        // (README). The user's own setting wins.
+        if n * threads > cores && std::env::var_os(YIELD_VAR).is_none() {
             cmd.env(YIELD_VAR, "1");
         }
     }
@@ -190,13 +194,13 @@ fn launch(n: usize, threads: usize, args: &[String]) -> Result<Role> {
     let open_mpi = String::from_utf8_lossy(&version.stdout).contains("Open MPI");
     let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
     if n * threads > cores {
-        eprintln!(
+        crate::output::eprint(format_args!(
             "note: {n} workers with {threads} thread(s) each on {cores} cores: \
              oversubscribed, the ranks share the cores"
-        );
+        ));
     }
     let exe = std::env::current_exe().context("locating this executable for mpirun")?;
-    let mut cmd = mpirun_command(n, open_mpi, running_as_root(), cores, &exe, args);
+    let mut cmd = mpirun_command(n, threads, open_mpi, running_as_root(), cores, &exe, args);
     let status = cmd.status().with_context(|| format!("running {cmd:?}"))?;
     if !status.success() {
         bail!("mpirun -n {n} ended with {status} (the failing rank's error is printed above)");
@@ -226,7 +230,7 @@ mod tests {
     fn open_mpi_gets_its_flags_only_when_they_apply() {
         let exe = std::path::Path::new("/bin/xtask");
         let args = vec!["train".to_string(), "--workers".into(), "4".into()];
-        let w = words(&mpirun_command(4, true, true, 2, exe, &args));
+        let w = words(&mpirun_command(4, 1, true, true, 2, exe, &args));
         assert_eq!(
             w,
             [
@@ -242,15 +246,21 @@ mod tests {
                 "4"
             ]
         );
-        let yields = mpirun_command(4, true, true, 2, exe, &args)
-            .get_envs()
-            .any(|(k, v)| k == YIELD_VAR && v.is_some_and(|v| v == "1"));
-        assert_eq!(yields, std::env::var_os(YIELD_VAR).is_none());
-        let w = words(&mpirun_command(2, true, false, 2, exe, &args));
+        let yields = |n, threads| {
+            mpirun_command(n, threads, true, true, 2, exe, &args)
+                .get_envs()
+                .any(|(k, v)| k == YIELD_VAR && v.is_some_and(|v| v == "1"))
+        };
+        let unset = std::env::var_os(YIELD_VAR).is_none();
+        // Waiting ranks yield only when the threads outnumber the cores.
+        assert_eq!(yields(4, 1), unset);
+        assert_eq!(yields(2, 2), unset);
+        assert!(!yields(2, 1));
+        let w = words(&mpirun_command(2, 1, true, false, 2, exe, &args));
         assert!(!w.contains(&"--oversubscribe".to_string()));
         assert!(!w.contains(&"--allow-run-as-root".to_string()));
         // MPICH's Hydra takes none of Open MPI's flags.
-        let w = words(&mpirun_command(4, false, true, 2, exe, &args));
+        let w = words(&mpirun_command(4, 1, false, true, 2, exe, &args));
         assert_eq!(w[..3], ["-n", "4", "/bin/xtask"]);
     }
 }
