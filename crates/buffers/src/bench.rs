@@ -12,13 +12,17 @@ use crate::{BufferError, HerConfig, ReplayBuffer};
 
 /// Fetch episode shape: 50 steps, observation 25, goal 3, action 4 (docs/fetch-tasks.md).
 pub const FETCH_HORIZON: usize = 50;
+/// Observation length of the Fetch tasks with one object.
 pub const FETCH_OBSERVATION_DIM: usize = 25;
+/// Goal length of the Fetch tasks.
 pub const FETCH_GOAL_DIM: usize = 3;
+/// Action length of the Fetch tasks (dx, dy, dz, gripper).
 pub const FETCH_ACTION_DIM: usize = 4;
 
 /// The Fetch sparse reward `-(d > threshold)` with `d` the Euclidean goal distance.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SparseDistanceReward {
+    /// Length of a goal vector.
     pub goal_dim: usize,
     /// Success distance; 0.05 for Fetch.
     pub threshold: f32,
@@ -107,11 +111,17 @@ pub fn fetch_like_buffer(episodes: usize, seed: u64) -> Result<ReplayBuffer, Buf
 /// One throughput measurement.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SamplingBench {
+    /// Rows per batch.
     pub rows: usize,
+    /// Batches drawn.
     pub batches: usize,
+    /// Transitions held by the buffer sampled from.
     pub buffer_transitions: usize,
+    /// Wall time of the sampling, seconds.
     pub seconds: f64,
+    /// Rows drawn per second.
     pub samples_per_s: f64,
+    /// Batches drawn per second.
     pub batches_per_s: f64,
 }
 

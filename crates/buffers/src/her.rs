@@ -16,10 +16,14 @@ use crate::BufferError;
 /// * `None`: the goal is never replaced.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum GoalStrategy {
+    /// A goal achieved later in the same episode (the baselines default).
     #[default]
     Future,
+    /// The goal achieved at the episode's end.
     Final,
+    /// A goal achieved anywhere in the same episode.
     Episode,
+    /// No relabelling: every row keeps its desired goal.
     None,
 }
 

@@ -38,8 +38,11 @@ impl Default for IntegratedConfig {
 /// [`IntegratedReplay::good_source`]). Each in `[0, 1]`, summing to 1 (±1e-4).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MixProportions {
+    /// Share of batch rows from `D_replay`, in `[0, 1]`.
     pub replay: f32,
+    /// Share of batch rows from `D_demo`, in `[0, 1]`.
     pub demo: f32,
+    /// Share of batch rows from `D_good` (or `D_best` after the switch), in `[0, 1]`; the three sum to 1.
     pub good: f32,
 }
 
@@ -51,6 +54,7 @@ impl MixProportions {
         Ok(mix)
     }
 
+    /// Checks that each share is finite, in `[0, 1]`, and that they sum to 1 (within 1e-4).
     pub fn validate(&self) -> Result<(), BufferError> {
         let MixProportions { replay, demo, good } = *self;
         let invalid = |reason| BufferError::InvalidProportions {
@@ -121,9 +125,13 @@ pub enum GoodSource {
 /// Row counts of one [`IntegratedReplay::sample_mixed`] call.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct MixRows {
+    /// Rows from `D_replay`.
     pub replay: usize,
+    /// Rows from `D_demo`.
     pub demo: usize,
+    /// Rows from `D_good` or `D_best`.
     pub good: usize,
+    /// Which of the two the `good` rows come from.
     pub good_source: GoodSource,
 }
 
@@ -150,6 +158,7 @@ pub struct IntegratedReplay {
 }
 
 impl IntegratedReplay {
+    /// The four buffers, empty but for `D_demo`, which holds the demonstrations; fails on an invalid `config` or demos that do not fit the dimensions.
     pub fn new(
         config: IntegratedConfig,
         observation_dim: usize,
@@ -174,18 +183,23 @@ impl IntegratedReplay {
         })
     }
 
+    /// The settings the buffers were built with.
     pub fn config(&self) -> &IntegratedConfig {
         &self.config
     }
+    /// `D_replay`, the agent's own episodes.
     pub fn replay(&self) -> &ReplayBuffer {
         &self.replay
     }
+    /// `D_demo`, the demonstrations.
     pub fn demo(&self) -> &ReplayBuffer {
         &self.demo
     }
+    /// `D_good`, transitions of episodes whose return passed the threshold.
     pub fn good(&self) -> &TransitionRing {
         &self.good
     }
+    /// `D_best`, transitions of the best episodes so far.
     pub fn best(&self) -> &TransitionRing {
         &self.best
     }

@@ -69,6 +69,8 @@
 //! # Ok::<(), herd_buffers::BufferError>(())
 //! ```
 
+#![warn(missing_docs)]
+
 // The README's examples are doctests too.
 #[cfg(doctest)]
 #[doc = include_str!("../README.md")]

@@ -131,18 +131,23 @@ impl ReplayBuffer {
         })
     }
 
+    /// The name given at construction, used in error messages.
     pub fn name(&self) -> &'static str {
         self.name
     }
+    /// Capacity in transitions; whole episodes are evicted oldest first to stay within it.
     pub fn capacity_transitions(&self) -> usize {
         self.capacity_transitions
     }
+    /// Length of an observation.
     pub fn observation_dim(&self) -> usize {
         self.observation_dim
     }
+    /// Length of a goal.
     pub fn goal_dim(&self) -> usize {
         self.goal_dim
     }
+    /// Length of an action.
     pub fn action_dim(&self) -> usize {
         self.action_dim
     }
@@ -154,6 +159,7 @@ impl ReplayBuffer {
     pub fn len_episodes(&self) -> usize {
         self.episodes.len()
     }
+    /// Whether no transition is stored.
     pub fn is_empty(&self) -> bool {
         self.len_transitions == 0
     }

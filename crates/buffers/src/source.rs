@@ -19,14 +19,22 @@ use crate::{BufferError, HerConfig, IntegratedReplay, MixProportions, ReplayBuff
 /// given when the source is built and never change.
 #[derive(Debug, Clone)]
 pub enum BatchSource {
+    /// The agent's own replay only.
     Replay(ReplayBuffer),
+    /// Own replay plus a fixed number of demonstration rows per batch (Nair et al.).
     WithDemos {
+        /// The agent's own episodes.
         replay: ReplayBuffer,
+        /// The demonstrations.
         demo: ReplayBuffer,
+        /// Demonstration rows in each batch.
         demo_rows: usize,
     },
+    /// Zuo et al.'s integrated replay.
     Integrated {
+        /// The four buffers.
         replay: Box<IntegratedReplay>,
+        /// The batch shares of `D_replay`, `D_demo` and `D_good` / `D_best`.
         mix: MixProportions,
     },
 }

@@ -10,12 +10,19 @@ use crate::BufferError;
 /// next transition overwrites once full).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct RingState {
+    /// Observations, row-major, `len × observation_dim`.
     pub observations: Vec<f32>,
+    /// Desired goals, row-major.
     pub desired_goals: Vec<f32>,
+    /// Actions, row-major.
     pub actions: Vec<f32>,
+    /// Rewards, one per transition.
     pub rewards: Vec<f32>,
+    /// Next observations, row-major.
     pub next_observations: Vec<f32>,
+    /// Termination flag per transition.
     pub terminated: Vec<bool>,
+    /// Slot the next transition is written to.
     pub head: usize,
 }
 
@@ -43,6 +50,7 @@ pub struct TransitionRing {
 }
 
 impl TransitionRing {
+    /// An empty ring of `capacity` transitions with the given dimensions; fails on a capacity of zero.
     pub fn new(
         name: &'static str,
         capacity_transitions: usize,
@@ -69,9 +77,11 @@ impl TransitionRing {
         })
     }
 
+    /// The name given at construction, used in error messages.
     pub fn name(&self) -> &'static str {
         self.name
     }
+    /// Capacity in transitions; the oldest is overwritten once full.
     pub fn capacity_transitions(&self) -> usize {
         self.capacity_transitions
     }
@@ -79,6 +89,7 @@ impl TransitionRing {
     pub fn len_transitions(&self) -> usize {
         self.rewards.len()
     }
+    /// Whether no transition is stored.
     pub fn is_empty(&self) -> bool {
         self.rewards.is_empty()
     }

@@ -12,7 +12,9 @@ use crate::{DemoError, DemoOptions, generate, write_demo_file};
 /// What `gen-demos` prints (`--json`: one line of this).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct GenDemosSummary {
+    /// The task's name.
     pub task: String,
+    /// The MCAP file written.
     pub file: PathBuf,
     /// Episodes written.
     pub episodes: usize,
@@ -20,11 +22,15 @@ pub struct GenDemosSummary {
     pub attempted: usize,
     /// The demonstrator's success rate over every attempted episode.
     pub success_rate: f64,
+    /// Mean length of the kept episodes, steps.
     pub mean_length: f64,
+    /// Mean undiscounted return of the kept episodes.
     pub mean_return: f64,
     /// Size of the written file.
     pub bytes: u64,
+    /// Base seed of the generation.
     pub seed: u64,
+    /// Threads used.
     pub threads: usize,
     /// Wall time of generation and writing, s (not part of the file).
     pub wall_s: f64,

@@ -16,7 +16,9 @@ pub enum DemoError {
     /// A recorded episode did not fit its environment's dimensions.
     #[error("episode {episode}: {source}")]
     Episode {
+        /// Index of the episode (attempt), from 0.
         episode: usize,
+        /// The consistency error.
         #[source]
         source: herd_core::CoreError,
     },
@@ -27,12 +29,18 @@ pub enum DemoError {
     #[error(
         "action mode `{found}` is not supported by the scripted demonstrator (expected `cartesian`)"
     )]
-    ActionMode { found: String },
+    ActionMode {
+        /// The environment's action mode.
+        found: String,
+    },
     /// An option outside its domain.
     #[error("option `{field}`: expected {expected}, found {found}")]
     Option {
+        /// The option at fault.
         field: &'static str,
+        /// The domain it must lie in.
         expected: &'static str,
+        /// The value given.
         found: String,
     },
     /// `only_successful` could not collect enough successful episodes.
@@ -40,14 +48,27 @@ pub enum DemoError {
         "only_successful: {found} successful episodes out of {attempted} attempts, {wanted} wanted"
     )]
     TooFewSuccesses {
+        /// Successful episodes asked for.
         wanted: usize,
+        /// Successful episodes obtained.
         found: usize,
+        /// Episodes attempted.
         attempted: usize,
     },
     /// The worker thread pool could not be built.
     #[error("thread pool of {threads} threads: {detail}")]
-    ThreadPool { threads: usize, detail: String },
+    ThreadPool {
+        /// Threads asked for.
+        threads: usize,
+        /// The thread pool's error.
+        detail: String,
+    },
     /// The robot file could not be hashed for the metadata.
     #[error("{path}: cannot hash the robot file: {detail}")]
-    RobotFile { path: PathBuf, detail: String },
+    RobotFile {
+        /// The robot's URDF file.
+        path: PathBuf,
+        /// Why it could not be read or hashed.
+        detail: String,
+    },
 }

@@ -91,6 +91,8 @@
 //! # Ok::<(), herd_demos::DemoError>(())
 //! ```
 
+#![warn(missing_docs)]
+
 // The README's examples are doctests too.
 #[cfg(doctest)]
 #[doc = include_str!("../README.md")]

@@ -7,6 +7,7 @@ use herd_sim::{ArmEnvConfig, Task};
 /// here changes during an episode; every state quantity comes from the observation.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScriptParams {
+    /// The task the script is for.
     pub task: Task,
     /// Height of the table top, m.
     pub table_height: f64,
@@ -49,6 +50,7 @@ pub struct ScriptParams {
     pub pusher_half_extents: [f64; 2],
     /// The tool box of the Cartesian controller (world frame, m).
     pub workspace_min: [f64; 3],
+    /// Upper corner of the tool target box (x, y, z), metres; targets are clamped into it.
     pub workspace_max: [f64; 3],
     /// Tool displacement per unit action, m. Default 0.05.
     pub action_scale: f64,

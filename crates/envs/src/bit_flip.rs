@@ -171,6 +171,7 @@ impl Env for BitFlip {
 /// exactly, -1 otherwise; batched over rows of `n` values.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct BitFlipReward {
+    /// Number of bits (the goal length).
     pub n: usize,
 }
 

@@ -45,6 +45,8 @@
 //! # Ok::<(), herd_envs::EnvError>(())
 //! ```
 
+#![warn(missing_docs)]
+
 // The README's examples are doctests too.
 #[cfg(doctest)]
 #[doc = include_str!("../README.md")]

@@ -10,8 +10,11 @@ use crate::EnvError;
 /// `export_state` documents) and the steps taken in the current episode.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EnvState {
+    /// The environment's random generator, at its current position.
     pub rng: ChaCha8Rng,
+    /// The environment's numeric state (its layout is each environment's own).
     pub values: Vec<f64>,
+    /// Steps taken in the current episode.
     pub steps: usize,
 }
 

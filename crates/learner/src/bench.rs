@@ -14,9 +14,13 @@ use crate::{Ddpg, DdpgConfig};
 /// Result of one DDPG update benchmark.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct UpdateBench {
+    /// Rows per update.
     pub batch: usize,
+    /// Threads of the update.
     pub threads: usize,
+    /// Updates per second of wall time.
     pub updates_per_s: f64,
+    /// Estimated floating-point operations of the update per second, 10^9 (`Ddpg::flops_per_update`).
     pub gflops: f64,
 }
 

@@ -110,12 +110,17 @@ pub struct SupervisedCritic {
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct DdpgConfig {
+    /// Length of an observation.
     pub observation_dim: usize,
+    /// Length of a goal (0 for a task without goals).
     pub goal_dim: usize,
+    /// Length of an action.
     pub action_dim: usize,
     /// Hidden layer widths [256, 256, 256].
     pub hidden: Vec<usize>,
+    /// Adam learning rate of the actor [0.001].
     pub actor_lr: f32,
+    /// Adam learning rate of the critic [0.001].
     pub critic_lr: f32,
     /// Discount [1 − 1/T].
     pub gamma: f32,
@@ -127,9 +132,13 @@ pub struct DdpgConfig {
     pub target_clip: Option<(f32, f32)>,
     /// Action bound.
     pub max_u: f32,
+    /// Input normaliser settings.
     pub norm: NormSettings,
+    /// TD3's changes (twin critics, delayed actor, target smoothing); `None` for plain DDPG.
     pub td3: Option<Td3Options>,
+    /// Nair et al.'s behaviour-cloning loss on demonstration rows; `None` for none.
     pub behaviour_cloning: Option<BehaviourCloning>,
+    /// Zuo et al.'s supervised margin loss on the critic; `None` for none.
     pub supervised_critic: Option<SupervisedCritic>,
     /// Largest batch the preallocated workspace holds.
     pub batch_capacity: usize,
@@ -208,6 +217,7 @@ impl DdpgConfig {
 /// Figures of one update, for the logs.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct UpdateStats {
+    /// Mean squared TD error of the (first) critic.
     pub critic_loss: f32,
     /// `None` when TD3 delayed the actor this step.
     pub actor_loss: Option<f32>,
@@ -370,6 +380,7 @@ struct ActWorkspace {
 }
 
 impl Ddpg {
+    /// A learner with freshly initialised networks (seeded by `config.seed`); fails on an invalid config.
     pub fn new(config: DdpgConfig) -> Result<Self, LearnerError> {
         config.validate()?;
         let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
@@ -439,15 +450,19 @@ impl Ddpg {
         })
     }
 
+    /// The settings the learner was built with.
     pub fn config(&self) -> &DdpgConfig {
         &self.config
     }
+    /// The actor network.
     pub fn actor(&self) -> &Mlp {
         &self.actor
     }
+    /// The (first) critic network.
     pub fn critic(&self) -> &Mlp {
         &self.critics[0].net
     }
+    /// Updates done so far.
     pub fn updates(&self) -> u64 {
         self.updates
     }
@@ -455,15 +470,19 @@ impl Ddpg {
     pub fn normalizers_mut(&mut self) -> (&mut Normalizer, &mut Normalizer) {
         (&mut self.obs_norm, &mut self.goal_norm)
     }
+    /// The observation normaliser, mutably (to feed it new data).
     pub fn obs_normalizer_mut(&mut self) -> &mut Normalizer {
         &mut self.obs_norm
     }
+    /// The goal normaliser, mutably.
     pub fn goal_normalizer_mut(&mut self) -> &mut Normalizer {
         &mut self.goal_norm
     }
+    /// The observation normaliser.
     pub fn obs_normalizer(&self) -> &Normalizer {
         &self.obs_norm
     }
+    /// The goal normaliser.
     pub fn goal_normalizer(&self) -> &Normalizer {
         &self.goal_norm
     }
@@ -1138,7 +1157,9 @@ fn all_finite(values: &[f32]) -> bool {
 
 /// Inputs of Zuo et al.'s supervised critic term.
 pub struct SupervisedTerms<'a> {
+    /// The loss's settings.
     pub settings: SupervisedCritic,
+    /// Per row, whether it is a demonstration row.
     pub is_demo: &'a [bool],
     /// `Q'(s, μ(s))` per row, from the target critic.
     pub q_pi_target: &'a [f32],
@@ -1146,6 +1167,7 @@ pub struct SupervisedTerms<'a> {
     pub pi: &'a [f32],
     /// Demo actions, row-major.
     pub actions: &'a [f32],
+    /// Length of an action.
     pub action_dim: usize,
 }
 
@@ -1217,11 +1239,17 @@ fn critic_loss_block(
 
 /// Inputs of the actor loss besides `π` and `dQ/da`.
 pub struct ActorTerms<'a> {
+    /// Weight of the policy-gradient term.
     pub lambda1: f32,
+    /// Weight of the behaviour-cloning term.
     pub lambda2: f32,
+    /// Weight of `mean (π / max_u)²`.
     pub action_l2: f32,
+    /// Action bound.
     pub max_u: f32,
+    /// Whether the Q-filter masks demo rows where `Q(s, a) <= Q(s, π(s))`.
     pub q_filter: bool,
+    /// Per row, whether it is a demonstration row.
     pub is_demo: &'a [bool],
     /// `Q(s, a)` with the batch's action.
     pub q_sa: &'a [f32],
@@ -1233,8 +1261,11 @@ pub struct ActorTerms<'a> {
 
 /// Actor loss value and components.
 pub struct ActorLossOutput {
+    /// The total actor loss.
     pub loss: f32,
+    /// The behaviour-cloning part (0 without demonstration rows).
     pub bc_loss: f32,
+    /// Share of demonstration rows the Q-filter kept; `None` without a Q-filter or demo rows.
     pub q_filter_accept: Option<f32>,
 }
 

@@ -20,6 +20,7 @@ use crate::{Adam, LearnerError, Mlp, MlpCache, Normalizer, OutputActivation};
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum TdLoss {
+    /// Mean squared TD error.
     MeanSquared,
     /// Smooth L1 with δ = 1 (as in SB3's DQN).
     Huber,
@@ -30,27 +31,42 @@ pub enum TdLoss {
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct DqnConfig {
+    /// Length of an observation.
     pub observation_dim: usize,
+    /// Length of a goal (0 for a task without goals).
     pub goal_dim: usize,
+    /// Number of discrete actions (the network's outputs).
     pub n_actions: usize,
+    /// Hidden layer widths.
     pub hidden: Vec<usize>,
+    /// Adam learning rate.
     pub lr: f32,
+    /// Discount.
     pub gamma: f32,
     /// Target update `θ' ← polyak θ' + (1 − polyak) θ` (1 − τ).
     pub polyak: f32,
+    /// Whether the target uses double DQN (online argmax, target value).
     pub double_dqn: bool,
+    /// The TD loss.
     pub loss: TdLoss,
+    /// Clip of the TD target; `None` for none.
     pub target_clip: Option<(f32, f32)>,
+    /// Input normaliser settings.
     pub norm: NormSettings,
+    /// Largest batch the preallocated workspace holds.
     pub batch_capacity: usize,
+    /// Threads of faer's parallel products (1 for sequential).
     pub threads: usize,
+    /// Seed of the network initialisation.
     pub seed: u64,
 }
 
 /// Figures of one update.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct DqnStats {
+    /// The TD loss of the update.
     pub loss: f32,
+    /// Mean Q of the batch's actions.
     pub mean_q: f32,
 }
 
@@ -80,6 +96,7 @@ pub struct Dqn {
 }
 
 impl Dqn {
+    /// A learner with freshly initialised networks (seeded by `config.seed`); fails on an invalid config.
     pub fn new(config: DqnConfig) -> Result<Self, LearnerError> {
         if !(0.0..1.0).contains(&config.gamma) {
             return Err(LearnerError::InvalidConfig {
@@ -123,6 +140,7 @@ impl Dqn {
         })
     }
 
+    /// The settings the learner was built with.
     pub fn config(&self) -> &DqnConfig {
         &self.config
     }
@@ -130,12 +148,15 @@ impl Dqn {
     pub fn normalizers_mut(&mut self) -> (&mut Normalizer, &mut Normalizer) {
         (&mut self.obs_norm, &mut self.goal_norm)
     }
+    /// The observation normaliser, mutably (to feed it new data).
     pub fn obs_normalizer_mut(&mut self) -> &mut Normalizer {
         &mut self.obs_norm
     }
+    /// The goal normaliser, mutably.
     pub fn goal_normalizer_mut(&mut self) -> &mut Normalizer {
         &mut self.goal_norm
     }
+    /// Updates done so far.
     pub fn updates(&self) -> u64 {
         self.updates
     }
@@ -295,6 +316,7 @@ impl Dqn {
         }
     }
 
+    /// The learner's whole state (networks, target, Adam moments, normalisers, counters) as named tensors.
     pub fn export_tensors(&self) -> TensorMap {
         let mut map = TensorMap::new();
         tensors::export_mlp(&mut map, "q", &self.q);
@@ -306,6 +328,7 @@ impl Dqn {
         map
     }
 
+    /// Restores a state exported by `export_tensors`; fails on a missing tensor or a shape that does not fit.
     pub fn import_tensors(&mut self, map: &TensorMap) -> Result<(), LearnerError> {
         let mut next = self.clone();
         tensors::import_mlp(map, "q", &mut next.q)?;

@@ -66,6 +66,8 @@
 //! # Ok::<(), herd_learner::LearnerError>(())
 //! ```
 
+#![warn(missing_docs)]
+
 mod adam;
 #[cfg(feature = "bench")]
 pub mod bench;

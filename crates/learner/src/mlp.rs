@@ -16,7 +16,10 @@ pub enum OutputActivation {
     /// Identity (critics, Q-networks).
     Linear,
     /// `scale * tanh(z)` (actors, with `scale = max_u`).
-    Tanh { scale: f32 },
+    Tanh {
+        /// The output bound `max_u`.
+        scale: f32,
+    },
 }
 
 /// A fully connected network: ReLU hidden layers, a chosen output activation.
@@ -116,27 +119,35 @@ impl Mlp {
         }
     }
 
+    /// Layer widths, input first, output last.
     pub fn sizes(&self) -> &[usize] {
         &self.sizes
     }
+    /// Length of an input row.
     pub fn input_dim(&self) -> usize {
         self.sizes[0]
     }
+    /// Length of an output row.
     pub fn output_dim(&self) -> usize {
         *self.sizes.last().unwrap()
     }
+    /// Number of dense layers (weight matrices).
     pub fn n_layers(&self) -> usize {
         self.sizes.len() - 1
     }
+    /// The activation of the last layer.
     pub fn output_activation(&self) -> OutputActivation {
         self.output
     }
+    /// All weights and biases, flat, layer by layer.
     pub fn params(&self) -> &[f32] {
         &self.params
     }
+    /// All weights and biases, mutably (the optimiser's view).
     pub fn params_mut(&mut self) -> &mut [f32] {
         &mut self.params
     }
+    /// Number of parameters.
     pub fn n_params(&self) -> usize {
         self.params.len()
     }

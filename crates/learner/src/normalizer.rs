@@ -3,8 +3,11 @@
 /// Sums from which normaliser statistics are computed; several workers' sums can be merged.
 #[derive(Debug, Clone, PartialEq)]
 pub struct NormalizerStats {
+    /// Per component, the sum of the values seen.
     pub sum: Vec<f64>,
+    /// Per component, the sum of their squares.
     pub sumsq: Vec<f64>,
+    /// Number of vectors seen.
     pub count: f64,
 }
 
@@ -24,6 +27,7 @@ pub struct Normalizer {
     pub norm_clip: f32,
     /// Clip of raw inputs before normalising (reference `clip_obs`: 200).
     pub clip_raw: f32,
+    /// Whether `normalize` transforms; a disabled normaliser passes values through (clipped to `±clip_raw`).
     pub enabled: bool,
     stats: NormalizerStats,
     mean: Vec<f32>,
@@ -31,6 +35,7 @@ pub struct Normalizer {
 }
 
 impl Normalizer {
+    /// A normaliser of `size` components with no data yet (mean 0, std 1); `norm_eps` floors the std, `norm_clip` clips the normalised values, `clip_raw` the raw ones.
     pub fn new(size: usize, norm_eps: f32, norm_clip: f32, clip_raw: f32, enabled: bool) -> Self {
         Normalizer {
             size,
@@ -59,15 +64,19 @@ impl Normalizer {
         )
     }
 
+    /// Number of components.
     pub fn size(&self) -> usize {
         self.size
     }
+    /// The current mean per component (as of the last [`Normalizer::recompute_stats`]).
     pub fn mean(&self) -> &[f32] {
         &self.mean
     }
+    /// The current standard deviation per component, floored at `norm_eps`.
     pub fn std(&self) -> &[f32] {
         &self.std
     }
+    /// The running sums the mean and std are computed from.
     pub fn stats(&self) -> &NormalizerStats {
         &self.stats
     }

@@ -8,14 +8,18 @@ use crate::LearnerError;
 /// Tensor payload.
 #[derive(Debug, Clone, PartialEq)]
 pub enum TensorData {
+    /// Single-precision values (weights, moments).
     F32(Vec<f32>),
+    /// Double-precision values (normaliser sums, counters).
     F64(Vec<f64>),
 }
 
 /// One named tensor.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Tensor {
+    /// Dimensions, outermost first; the product is the data's length.
     pub shape: Vec<usize>,
+    /// The values, row-major.
     pub data: TensorData,
 }
 

@@ -132,6 +132,7 @@ impl HerdEnv {
         })
     }
 
+    /// The environment's dimensions, action space and reward kind.
     pub fn spec(&self) -> &EnvSpec {
         &self.spec
     }

@@ -24,6 +24,8 @@
 //! Limitations: frames are rendered through a
 //! temporary PNG file (herd-sim's renderer writes files); observations are `float32`.
 
+#![warn(missing_docs)]
+
 pub mod demos;
 mod env;
 mod error;

@@ -11,12 +11,19 @@ pub const MAX_ENVS: usize = 1024;
 /// The results of one [`VecCore::step`], environment after environment (row-major).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct VecStep {
+    /// Observations, row-major, one row per environment.
     pub observation: Vec<f32>,
+    /// Achieved goals, row-major.
     pub achieved_goal: Vec<f32>,
+    /// Desired goals, row-major.
     pub desired_goal: Vec<f32>,
+    /// Reward per environment.
     pub reward: Vec<f32>,
+    /// Termination flag per environment.
     pub terminated: Vec<bool>,
+    /// Time-limit flag per environment.
     pub truncated: Vec<bool>,
+    /// Success flag per environment.
     pub is_success: Vec<bool>,
     /// Which environments were reset by this call instead of stepped (next-step autoreset).
     pub reset: Vec<bool>,
@@ -74,14 +81,17 @@ impl VecCore {
         })
     }
 
+    /// Number of environments.
     pub fn len(&self) -> usize {
         self.envs.len()
     }
 
+    /// Whether there is no environment.
     pub fn is_empty(&self) -> bool {
         self.envs.is_empty()
     }
 
+    /// The `i`-th environment; panics when `i >= len()`.
     pub fn env(&self, i: usize) -> &HerdEnv {
         &self.envs[i]
     }

@@ -10,16 +10,25 @@ use crate::{DemoMeta, DemoWriter, Expect, ReadMode, RecordError, read_demo_file}
 /// Figures of one [`run`].
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct BenchReport {
+    /// Episodes written and read.
     pub episodes: usize,
+    /// Steps per episode.
     pub steps_per_episode: usize,
+    /// Length of each observation.
     pub observation_dim: usize,
+    /// Size of the file written, bytes.
     pub bytes: u64,
+    /// Wall time of the write, seconds.
     pub write_s: f64,
+    /// Wall time of the read, seconds.
     pub read_s: f64,
     /// File megabytes (10^6 bytes) per second.
     pub write_mb_per_s: f64,
+    /// Read throughput, megabytes (10^6 bytes) of file per second.
     pub read_mb_per_s: f64,
+    /// Episodes written per second.
     pub write_episodes_per_s: f64,
+    /// Episodes read per second.
     pub read_episodes_per_s: f64,
 }
 

@@ -8,23 +8,36 @@ use crate::{EpisodeKind, Expect, ReadMode, RecordError, read_demo_file};
 /// What `cargo xtask inspect <file>` prints.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Summary {
+    /// The file summarised.
     pub path: PathBuf,
+    /// Whether the episodes are demonstrations or recorded rollouts.
     pub kind: EpisodeKind,
+    /// The task the episodes were recorded on.
     pub task: String,
+    /// The robot description's name (its URDF file name).
     pub robot: String,
+    /// SHA-256 of the URDF text the robot was built from, hex.
     pub robot_sha256: String,
+    /// The action mode of the recorded actions (e.g. `cartesian`).
     pub action_mode: String,
+    /// The base seed of the generating run, if the file records one.
     pub seed: Option<u64>,
+    /// Number of complete episodes read.
     pub episodes: usize,
     /// Total number of steps (actions) over all episodes.
     pub steps: usize,
     /// Fraction of episodes whose last step `is_success`; 0 (and shown as no data) when the
     /// file holds no episode, as `mean_return` and `mean_length`.
     pub success_rate: f64,
+    /// Mean undiscounted return per episode.
     pub mean_return: f64,
+    /// Mean episode length, steps.
     pub mean_length: f64,
+    /// Length of an observation vector.
     pub observation_dim: usize,
+    /// Length of a goal vector (achieved and desired goals alike).
     pub goal_dim: usize,
+    /// Length of an action vector.
     pub action_dim: usize,
     /// Whether a `foxglove.SceneUpdate` channel with frames is present.
     pub has_scene: bool,

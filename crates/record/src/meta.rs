@@ -33,6 +33,7 @@ pub enum EpisodeKind {
 }
 
 impl EpisodeKind {
+    /// The name written in the file's metadata (`demo` or `recording`).
     pub fn as_str(self) -> &'static str {
         match self {
             EpisodeKind::Demo => "demo",
@@ -75,8 +76,11 @@ pub struct DemoMeta {
     pub action_mode: String,
     /// Seed the whole file was generated from, if any.
     pub seed: Option<u64>,
+    /// Length of an observation vector.
     pub observation_dim: usize,
+    /// Length of a goal vector (achieved and desired goals alike).
     pub goal_dim: usize,
+    /// Length of an action vector.
     pub action_dim: usize,
     /// Simulated duration of one environment step in nanoseconds (0.04 s = 40,000,000 for
     /// the arm tasks). Message log times advance by this much per step.

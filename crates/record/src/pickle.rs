@@ -45,19 +45,45 @@ pub const MAX_DEPTH: usize = 64;
 #[derive(Debug, Clone, PartialEq)]
 pub enum PickleError {
     /// A global outside the whitelist of the module documentation.
-    Global { module: String, name: String },
+    Global {
+        /// The Python module of the global.
+        module: String,
+        /// The global's name within the module.
+        name: String,
+    },
     /// An opcode this reader does not interpret (protocol 0/1 text opcodes, out-of-band
     /// buffers, persistent ids, extensions, …).
-    Opcode { opcode: u8, offset: usize },
+    Opcode {
+        /// The opcode byte.
+        opcode: u8,
+        /// Byte offset of the opcode in the pickle stream.
+        offset: usize,
+    },
     /// The bytes end inside an opcode or before `STOP`.
-    Truncated { offset: usize },
+    Truncated {
+        /// Byte offset at which the stream ended.
+        offset: usize,
+    },
     /// Bytes follow the `STOP` opcode.
-    Trailing { offset: usize, extra: usize },
+    Trailing {
+        /// Byte offset of the `STOP` opcode.
+        offset: usize,
+        /// Bytes left after it.
+        extra: usize,
+    },
     /// The opcodes are well formed but do not make sense together (a `REDUCE` of a
     /// non-callable, a `SETITEMS` on a list, a bad array state, …).
-    Invalid { offset: usize, detail: String },
+    Invalid {
+        /// Byte offset of the opcode that failed.
+        offset: usize,
+        /// What is wrong with its operands or the stack.
+        detail: String,
+    },
     /// The tree would exceed the node budget or the nesting depth.
-    TooLarge { detail: String },
+    TooLarge {
+        /// Which size exceeds the reader's bound, and the bound.
+        detail: String,
+    },
 }
 
 impl fmt::Display for PickleError {
@@ -93,19 +119,26 @@ impl std::error::Error for PickleError {}
 /// Element type of an array.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ElementKind {
+    /// Booleans (`b1`).
     Bool,
+    /// Signed integers (`i1` .. `i8`).
     Int,
+    /// Unsigned integers (`u1` .. `u8`).
     Uint,
+    /// IEEE floats (`f2` .. `f8`).
     Float,
+    /// Pickled Python objects (`O`).
     Object,
 }
 
 /// A numpy dtype as far as this reader needs it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Dtype {
+    /// The element kind.
     pub kind: ElementKind,
     /// Bytes per element (8 for object arrays, a pointer).
     pub size: usize,
+    /// Whether multi-byte elements are stored big-endian (`>`).
     pub big_endian: bool,
 }
 
@@ -183,24 +216,36 @@ pub enum ArrayData {
 /// A numpy array: shape and elements.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Array {
+    /// Dimensions, outermost first.
     pub shape: Vec<usize>,
+    /// Element type as the `.npy` header gives it.
     pub dtype: Dtype,
+    /// The elements in C order.
     pub data: ArrayData,
 }
 
 /// A value read from a pickle.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Value {
+    /// Python's `None`.
     None,
+    /// A `bool`.
     Bool(bool),
+    /// An `int` that fits 64 bits.
     Int(i64),
+    /// A `float`.
     Float(f64),
+    /// A `str`.
     Str(String),
+    /// A `bytes` object.
     Bytes(Vec<u8>),
+    /// A `list`.
     List(Vec<Value>),
+    /// A `tuple`.
     Tuple(Vec<Value>),
     /// Key/value pairs in insertion order.
     Dict(Vec<(Value, Value)>),
+    /// A NumPy array (shared, as pickle memoisation may reference it twice).
     Array(Rc<Array>),
 }
 

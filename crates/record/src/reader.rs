@@ -19,10 +19,15 @@ use crate::{DemoMeta, EpisodeKind, RecordError, SceneFrame, SkipReason};
 /// What the environment expects of a file; `None` fields are not checked.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub struct Expect {
+    /// The task the file must have been recorded on; `None` accepts any.
     pub task: Option<String>,
+    /// The action mode the file must use; `None` accepts any.
     pub action_mode: Option<String>,
+    /// The observation length the file must have; `None` accepts any.
     pub observation_dim: Option<usize>,
+    /// The goal length the file must have; `None` accepts any.
     pub goal_dim: Option<usize>,
+    /// The action length the file must have; `None` accepts any.
     pub action_dim: Option<usize>,
 }
 
@@ -93,6 +98,7 @@ pub enum ReadMode {
 /// The content of a demo file.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DemoFile {
+    /// The file's metadata record.
     pub meta: DemoMeta,
     /// The intact episodes in file order; `is_demo` is true for a demo file.
     pub episodes: Vec<Episode>,

@@ -14,7 +14,9 @@ pub const SCENE_SCHEMA_NAME: &str = "foxglove.SceneUpdate";
 /// A rigid pose: position in metres and orientation as a unit quaternion `[x, y, z, w]`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Pose {
+    /// Position (x, y, z) in the world frame, metres.
     pub position: [f64; 3],
+    /// Orientation as a unit quaternion (x, y, z, w).
     pub orientation: [f64; 4],
 }
 
@@ -32,24 +34,35 @@ impl Default for Pose {
 pub enum Shape {
     /// A box centred on `pose`, with edge lengths `size` along its local axes.
     Cube {
+        /// Centre and orientation.
         pose: Pose,
+        /// Edge lengths along the local axes, metres.
         size: [f64; 3],
+        /// RGBA colour.
         color: [f32; 4],
     },
     /// An ellipsoid centred on `pose`, with diameters `size`.
     Sphere {
+        /// Centre and orientation.
         pose: Pose,
+        /// Diameters along the local axes, metres.
         size: [f64; 3],
+        /// RGBA colour.
         color: [f32; 4],
     },
     /// A cylinder (or cone) centred on `pose` with its axis along local z; `size` is the
     /// bounding box (diameter x, diameter y, height); the scales are the top and bottom
     /// face diameters relative to it (1 for a plain cylinder).
     Cylinder {
+        /// Centre and orientation (axis along local z).
         pose: Pose,
+        /// Bounding box (diameter x, diameter y, height), metres.
         size: [f64; 3],
+        /// Bottom face diameter relative to `size`.
         bottom_scale: f64,
+        /// Top face diameter relative to `size`.
         top_scale: f64,
+        /// RGBA colour.
         color: [f32; 4],
     },
 }
@@ -61,12 +74,14 @@ pub struct SceneEntity {
     pub id: String,
     /// Frame the poses are expressed in (the simulator's world frame, e.g. `world`).
     pub frame_id: String,
+    /// The entity's shapes, in the world frame.
     pub shapes: Vec<Shape>,
 }
 
 /// The scene at one state of an episode.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct SceneFrame {
+    /// Every entity of the scene at this instant.
     pub entities: Vec<SceneEntity>,
 }
 

@@ -51,8 +51,11 @@ impl Default for WriteSettings {
 /// What [`DemoWriter::finish`] wrote.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct WriteReport {
+    /// Episodes written.
     pub episodes: u64,
+    /// Steps written, over all episodes.
     pub steps: u64,
+    /// Size of the finished file, bytes.
     pub bytes: u64,
 }
 

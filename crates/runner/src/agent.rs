@@ -15,21 +15,31 @@ use crate::config::{AlgoConfig, Exploration, NoiseKind, TargetUpdate};
 /// Figures of one update, common to both learners.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct StepStats {
+    /// Mean squared TD error of the update.
     pub critic_loss: f32,
+    /// Actor loss, where the update trained the actor.
     pub actor_loss: Option<f32>,
+    /// Behaviour-cloning loss, with Nair et al.'s loss on.
     pub bc_loss: Option<f32>,
+    /// Share of demo rows the Q-filter kept, with the Q-filter on.
     pub q_filter_accept: Option<f32>,
+    /// Zuo et al.'s supervised critic loss, with it on.
     pub supervised_loss: Option<f32>,
+    /// Mean Q of the batch.
     pub mean_q: f32,
 }
 
 /// A learner.
 #[derive(Debug, Clone)]
 pub enum Agent {
+    /// DDPG or TD3 (continuous actions).
     Ddpg {
+        /// The learner.
         learner: Box<Ddpg>,
+        /// When the target networks follow the online ones.
         target_update: TargetUpdate,
     },
+    /// DQN (discrete actions).
     Dqn(Box<Dqn>),
 }
 
@@ -235,6 +245,7 @@ impl Agent {
         }
     }
 
+    /// The observation and goal normalisers, mutably.
     pub fn normalizers_mut(&mut self) -> (&mut Normalizer, &mut Normalizer) {
         match self {
             Agent::Ddpg { learner, .. } => learner.normalizers_mut(),
@@ -242,6 +253,7 @@ impl Agent {
         }
     }
 
+    /// The learner's whole state as named tensors (for a checkpoint).
     pub fn export_tensors(&self) -> TensorMap {
         match self {
             Agent::Ddpg { learner, .. } => learner.export_tensors(),
@@ -249,6 +261,7 @@ impl Agent {
         }
     }
 
+    /// Restores a state exported by `export_tensors`.
     pub fn import_tensors(&mut self, map: &TensorMap) -> Result<(), herd_learner::LearnerError> {
         match self {
             Agent::Ddpg { learner, .. } => learner.import_tensors(map),
@@ -266,6 +279,7 @@ pub struct Explorer {
 }
 
 impl Explorer {
+    /// The exploration noise of `settings` for an action space; OU noise starts at zero.
     pub fn new(settings: &Exploration, action: ActionSpace) -> Self {
         Explorer {
             settings: settings.clone(),

@@ -44,10 +44,13 @@ pub fn content_sha256<'a>(
 /// What a checkpoint says about itself.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CheckpointMeta {
+    /// The checkpoint format's name and version; a reader refuses any other.
     pub format: String,
     /// The full training config (TOML).
     pub config: String,
+    /// Epochs completed when the checkpoint was written.
     pub epoch: usize,
+    /// Environment steps taken by then, over all workers.
     pub env_steps: u64,
     /// `None` when the epoch ran no test episode.
     pub test_success: Option<f64>,
@@ -240,9 +243,13 @@ pub fn check_init_from(checkpoint: &Checkpoint, config: &TrainConfig) -> Result<
 
 /// A loaded checkpoint.
 pub struct Checkpoint {
+    /// The file read.
     pub path: PathBuf,
+    /// Its metadata.
     pub meta: CheckpointMeta,
+    /// The run's resolved configuration.
     pub config: TrainConfig,
+    /// The learner's state.
     pub tensors: TensorMap,
 }
 

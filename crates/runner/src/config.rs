@@ -11,12 +11,17 @@ use crate::RunError;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TrainConfig {
+    /// The environment.
     pub env: EnvConfig,
+    /// The learner and its settings.
     pub algo: AlgoConfig,
+    /// Hindsight relabelling.
     #[serde(default)]
     pub her: HerSettings,
+    /// Exploration noise.
     #[serde(default)]
     pub exploration: Exploration,
+    /// Schedule, batch sizes, buffer size, seeds and threads.
     #[serde(default)]
     pub training: Training,
     /// Learning from demonstrations; absent = pure RL.
@@ -153,10 +158,14 @@ pub enum EnvConfig {
     /// Gymnasium Pendulum-v1.
     Pendulum,
     /// Bit flipping with `n` bits, 1..=1024.
-    BitFlip { n: usize },
+    BitFlip {
+        /// Number of bits, 1..=1024.
+        n: usize,
+    },
     /// The 2-D driving track (Zuo et al.'s testbed stand-in), `max_steps` per episode
     /// (1..=100,000).
     Driving {
+        /// Time limit of an episode, steps.
         #[serde(default = "default_driving_steps")]
         max_steps: usize,
     },
@@ -302,9 +311,13 @@ fn default_replay_k() -> f32 {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Strategy {
+    /// A goal achieved later in the same episode.
     Future,
+    /// The goal achieved at the episode's end.
     Final,
+    /// A goal achieved anywhere in the same episode.
     Episode,
+    /// No relabelling.
     None,
 }
 
@@ -356,8 +369,10 @@ fn default_ou_theta() -> f32 {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum NoiseKind {
+    /// Independent Gaussian noise each step.
     #[default]
     Gaussian,
+    /// Ornstein–Uhlenbeck noise (temporally correlated), as Zuo et al. use.
     Ou,
 }
 

@@ -15,9 +15,11 @@ use crate::rollout::Start;
 
 /// Demo episodes of a run and their buffer.
 pub struct Demos {
+    /// The demonstration episodes, as read from the file.
     pub episodes: Vec<Episode>,
     /// Generator seed of each episode, where the file has one (needed for resets).
     pub seeds: Vec<Option<u64>>,
+    /// The same episodes in a replay buffer, for batches.
     pub buffer: ReplayBuffer,
 }
 

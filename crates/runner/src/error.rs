@@ -7,23 +7,48 @@ use thiserror::Error;
 /// Errors of the runner. Each names the file (or the run) it concerns.
 #[derive(Debug, Error)]
 pub enum RunError {
+    /// A config file does not parse or a field is out of range.
     #[error("{file}: {message}")]
-    Config { file: PathBuf, message: String },
+    Config {
+        /// The config file.
+        file: PathBuf,
+        /// What is wrong, naming the field.
+        message: String,
+    },
+    /// A file could not be read or written.
     #[error("{path}: {message}")]
-    Io { path: PathBuf, message: String },
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The operating system's message and what was being done.
+        message: String,
+    },
+    /// A checkpoint does not parse or does not fit the run.
     #[error("checkpoint {file}: {message}")]
-    Checkpoint { file: PathBuf, message: String },
+    Checkpoint {
+        /// The checkpoint file.
+        file: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
     #[error(
         "training stopped at epoch {epoch}, cycle {cycle}: {source}; the last good checkpoint is {last_good}"
     )]
+    /// The learner produced a non-finite value; the run stops.
     NonFinite {
+        /// Epoch of the failing update.
         epoch: usize,
+        /// Cycle within the epoch.
         cycle: usize,
+        /// The learner's error.
         source: herd_learner::LearnerError,
+        /// The last checkpoint written, if any.
         last_good: String,
     },
+    /// The learner refused an input.
     #[error("learner: {0}")]
     Learner(#[from] herd_learner::LearnerError),
+    /// A buffer refused an input.
     #[error("replay buffer: {0}")]
     Buffer(#[from] herd_buffers::BufferError),
     /// What went wrong while running an environment (a message of the runner's own).
@@ -32,29 +57,38 @@ pub enum RunError {
     /// An environment could not be built or given a state.
     #[error("environment {env}: {source}")]
     EnvBuild {
+        /// The environment's name.
         env: String,
+        /// The environment's error.
         #[source]
         source: Box<dyn std::error::Error + Send + Sync>,
     },
     /// An environment produced an observation or step an episode refuses.
     #[error("environment {env}: {source}")]
     Episode {
+        /// The environment's name.
         env: String,
+        /// The episode's consistency error.
         #[source]
         source: herd_core::CoreError,
     },
     /// A field of the run's config that a library refused when the run was built.
     #[error("{file}: field `{field}`: {source}")]
     ConfigField {
+        /// The config file.
         file: PathBuf,
+        /// The field, dotted.
         field: &'static str,
+        /// The buffer's error.
         #[source]
         source: herd_buffers::BufferError,
     },
     /// The thread pool of `training.threads` could not be built.
     #[error("thread pool of {threads} threads: {source}")]
     ThreadPool {
+        /// Threads asked for.
         threads: usize,
+        /// rayon's error.
         #[source]
         source: rayon::ThreadPoolBuildError,
     },
@@ -63,32 +97,50 @@ pub enum RunError {
     Record(#[from] herd_record::RecordError),
     /// A resume state file that cannot be used.
     #[error("state {file}: {message}")]
-    State { file: PathBuf, message: String },
+    State {
+        /// The state file.
+        file: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
     /// A run directory that already holds a run, without `--resume` or `--overwrite`.
     #[error(
         "{run_dir} already holds a run ({found}); continue it with --resume or replace it with --overwrite"
     )]
-    RunExists { run_dir: PathBuf, found: String },
+    RunExists {
+        /// The run directory.
+        run_dir: PathBuf,
+        /// What was found in it.
+        found: String,
+    },
     /// A resumed run whose config differs from the run's in a field that may not change.
     #[error(
         "{file}: field `{field}` differs from the run being resumed ({was} -> {now}); only training.n_epochs may change"
     )]
     ResumeMismatch {
+        /// The checkpoint resumed from.
         file: PathBuf,
+        /// The config field that differs, dotted.
         field: String,
+        /// Its value in the checkpoint.
         was: String,
+        /// Its value in the new config.
         now: String,
     },
     /// The run stopped on request after a complete cycle; its state is saved.
     #[error("stopped at epoch {epoch}, cycle {cycle}; the state is saved in {state}")]
     Interrupted {
+        /// Epoch at which the run stopped.
         epoch: usize,
+        /// Cycle at which it stopped.
         cycle: usize,
+        /// The state file written, from which `--resume` continues.
         state: PathBuf,
     },
     /// Another worker of a data-parallel run failed.
     #[error("{0}")]
     Worker(#[from] crate::collective::RankFailure),
+    /// A plot could not be drawn.
     #[error("{0}")]
     Plot(#[from] crate::plot::PlotError),
 }

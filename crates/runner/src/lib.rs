@@ -57,6 +57,8 @@
 //! # Ok::<(), herd_runner::RunError>(())
 //! ```
 
+#![warn(missing_docs)]
+
 // The README's examples are doctests too.
 #[cfg(doctest)]
 #[doc = include_str!("../README.md")]

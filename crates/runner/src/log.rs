@@ -25,23 +25,37 @@ pub const COLUMNS: [&str; 16] = [
 /// One row of `progress.csv`.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct EpochRow {
+    /// Epoch, from 0.
     pub epoch: usize,
+    /// Environment steps so far, over all workers.
     pub env_steps: u64,
+    /// Training episodes so far.
     pub episodes: u64,
+    /// Learner updates so far.
     pub updates: u64,
     /// Wall time since the start of training, in seconds. Left out of determinism checks.
     pub wall_s: f64,
     /// `None` ("no data", an empty cell) when the epoch ran no test episode.
     pub test_success: Option<f64>,
+    /// Mean return of the test episodes, where the epoch ran any.
     pub test_return: Option<f64>,
+    /// Success rate of the epoch's training episodes.
     pub train_success: f64,
+    /// Mean return of the epoch's training episodes.
     pub train_return: f64,
+    /// Mean Q of the epoch's batches.
     pub mean_q: f64,
+    /// Mean critic loss of the epoch's updates.
     pub critic_loss: f64,
+    /// Mean actor loss, where the actor was trained.
     pub actor_loss: Option<f64>,
+    /// Mean behaviour-cloning loss, with it on.
     pub bc_loss: Option<f64>,
+    /// Mean Q-filter acceptance, with it on.
     pub q_filter_accept: Option<f64>,
+    /// Mean supervised critic loss, with it on.
     pub supervised_loss: Option<f64>,
+    /// Mean Q along the test episodes, where the epoch ran any.
     pub test_mean_q: Option<f64>,
 }
 
@@ -90,7 +104,9 @@ impl EpochRow {
 /// A parsed `progress.csv`: column name → values per epoch (`NaN` for empty cells).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ProgressTable {
+    /// Column names, as in the CSV header.
     pub columns: Vec<String>,
+    /// Rows of values; an empty cell reads as NaN.
     pub rows: Vec<Vec<f64>>,
 }
 

@@ -52,8 +52,11 @@ const DOTS_UP_TO: usize = 60;
 /// One line: `y` against `x`, point by point (`NaN` points are skipped).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Curve {
+    /// Legend text.
     pub label: String,
+    /// Abscissae.
     pub x: Vec<f64>,
+    /// Ordinates, one per abscissa.
     pub y: Vec<f64>,
 }
 
@@ -61,10 +64,15 @@ pub struct Curve {
 /// ±std). Points where `low` or `high` is `NaN` have no band.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Band {
+    /// Legend text.
     pub label: String,
+    /// Abscissae.
     pub x: Vec<f64>,
+    /// Mean per abscissa.
     pub mean: Vec<f64>,
+    /// Lower edge of the band per abscissa.
     pub low: Vec<f64>,
+    /// Upper edge of the band per abscissa.
     pub high: Vec<f64>,
 }
 
@@ -75,46 +83,80 @@ pub enum PlotError {
     /// A progress log could not be read.
     #[error("{path}: cannot read the progress log: {source}")]
     Read {
+        /// The CSV file.
         path: PathBuf,
+        /// The operating system's error.
         #[source]
         source: std::io::Error,
     },
     /// A progress log is not a CSV of numbers with one header line.
     #[error("{path}: not a progress log: {message}")]
-    Parse { path: PathBuf, message: String },
+    Parse {
+        /// The CSV file.
+        path: PathBuf,
+        /// What does not parse, with the line.
+        message: String,
+    },
     /// A column needed for the picture is absent from a table.
     #[error("{out}: {run} has no column `{column}` (its columns: {available})")]
     MissingColumn {
+        /// The PNG being drawn.
         out: PathBuf,
+        /// The run lacking the column.
         run: String,
+        /// The column asked for.
         column: String,
+        /// The columns the run has.
         available: String,
     },
     /// A series' vectors have different lengths.
     #[error("{out}: series `{label}` has {x_len} x values but {y_len} {what} values")]
     LengthMismatch {
+        /// The PNG being drawn.
         out: PathBuf,
+        /// The series at fault.
         label: String,
+        /// Which series of it (e.g. `y`, `low`).
         what: &'static str,
+        /// Number of abscissae.
         x_len: usize,
+        /// Number of values.
         y_len: usize,
     },
     /// Nothing was given to draw (no groups, or a group without runs).
     #[error("{out}: nothing to plot: {what}")]
-    Empty { out: PathBuf, what: String },
+    Empty {
+        /// The PNG being drawn.
+        out: PathBuf,
+        /// What is empty.
+        what: String,
+    },
     /// The output path does not end in `.png`.
     #[error("{out}: the output must be a `.png` file")]
-    NotPng { out: PathBuf },
+    NotPng {
+        /// The path given, which does not end in `.png`.
+        out: PathBuf,
+    },
     /// The bundled font was refused by the font loader.
     #[error("{out}: the bundled font assets/fonts/DejaVuSans.ttf could not be loaded")]
-    Font { out: PathBuf },
+    Font {
+        /// The PNG being drawn.
+        out: PathBuf,
+    },
     /// plotters failed while drawing or encoding.
     #[error("{out}: drawing failed: {message}")]
-    Draw { out: PathBuf, message: String },
+    Draw {
+        /// The PNG being drawn.
+        out: PathBuf,
+        /// The plotting library's message.
+        message: String,
+    },
     /// The finished picture could not be moved into place.
     #[error("{out}: cannot write the picture: {source}")]
     Write {
+        /// The PNG that could not be written.
         out: PathBuf,
+        /// The operating system's error.
         #[source]
         source: std::io::Error,
     },

@@ -32,8 +32,11 @@ pub enum Start {
     /// The state of a demonstration: reset with the demo's `seed`, replay `actions` (row-major),
     /// then make `goal` the desired goal.
     Demo {
+        /// The seed the demonstration's episode was reset with.
         seed: u64,
+        /// Its actions, row-major.
         actions: Vec<f32>,
+        /// Its desired goal.
         goal: Vec<f32>,
     },
 }
@@ -41,14 +44,19 @@ pub enum Start {
 /// What [`Rollouts`] carry from one round to the next.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RolloutsState {
+    /// Each environment's state.
     pub envs: Vec<crate::envs::RunEnvState>,
+    /// Each explorer's noise state (OU), empty for memoryless noise.
     pub noise: Vec<Vec<f32>>,
+    /// Per environment, whether its next fresh reset draws a new seed (set after a seeded or demo reset).
     pub reseed: Vec<bool>,
 }
 
 /// Episodes of one round plus the mean Q of the chosen deterministic actions.
 pub struct Round {
+    /// One finished episode per environment.
     pub episodes: Vec<Episode>,
+    /// Mean Q of the policy's actions along the round.
     pub mean_q: f64,
 }
 
@@ -68,6 +76,7 @@ pub struct Rollouts {
 }
 
 impl Rollouts {
+    /// Environments and their explorers, one each; `parallel` steps them on rayon threads.
     pub fn new(envs: Vec<RunEnv>, explorers: Vec<Explorer>, parallel: bool) -> Self {
         let spec = envs[0].spec().clone();
         let reseed = vec![false; envs.len()];
@@ -84,14 +93,17 @@ impl Rollouts {
         }
     }
 
+    /// The environments' common spec.
     pub fn spec(&self) -> &EnvSpec {
         &self.spec
     }
 
+    /// Number of environments.
     pub fn len(&self) -> usize {
         self.envs.len()
     }
 
+    /// Whether there is no environment.
     pub fn is_empty(&self) -> bool {
         self.envs.is_empty()
     }

@@ -15,8 +15,11 @@ use crate::log::ProgressTable;
 /// One group of runs: its label (the directory's name unless given) and each run's table.
 #[derive(Debug, Clone)]
 pub struct RunGroup {
+    /// The group's legend text (the config name).
     pub label: String,
+    /// The run directories of the group, one per seed.
     pub dirs: Vec<PathBuf>,
+    /// Their progress tables, in the order of `dirs`.
     pub runs: Vec<ProgressTable>,
 }
 

@@ -51,9 +51,11 @@ pub struct Hook(Option<Arc<HookFn>>);
 pub type HookFn = dyn Fn(&str) + Send + Sync;
 
 impl Hook {
+    /// A hook calling `f` with the name of each point reached.
     pub fn new(f: Arc<HookFn>) -> Self {
         Hook(Some(f))
     }
+    /// Calls the hook with the point's name.
     pub fn call(&self, point: &str) {
         if let Some(f) = &self.0 {
             f(point)
@@ -80,12 +82,17 @@ pub struct TrainSummary {
     pub mean_return: Option<f64>,
     /// Best test success rate over the measured epochs.
     pub best_success_rate: Option<f64>,
+    /// Epochs completed.
     pub epochs: usize,
     /// Training episodes collected.
     pub episodes: u64,
+    /// Environment steps taken, over all workers.
     pub env_steps: u64,
+    /// Learner updates done.
     pub updates: u64,
+    /// Wall time, seconds.
     pub wall_s: f64,
+    /// The run directory written.
     pub run_dir: PathBuf,
 }
 

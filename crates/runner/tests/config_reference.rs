@@ -166,6 +166,37 @@ fn defaults_of(config: &str, path: &[&str]) -> toml::Table {
     value
 }
 
+/// A default as TOML writes it, except that a float of an `f32` field is printed as the
+/// shortest decimal that reads back as the same `f32` (`0.15`, not the `f64` widening
+/// `0.15000000596046448`), with `.0` kept on whole numbers so it still reads as a float.
+fn show_default(value: &toml::Value, is_f32: bool) -> String {
+    match value {
+        toml::Value::Float(x) if is_f32 && x.is_finite() => {
+            let text = (*x as f32).to_string();
+            if text.contains(['.', 'e']) {
+                text
+            } else {
+                format!("{text}.0")
+            }
+        }
+        toml::Value::Array(items) => {
+            let items: Vec<String> = items.iter().map(|v| show_default(v, is_f32)).collect();
+            format!("[{}]", items.join(", "))
+        }
+        other => other.to_string(),
+    }
+}
+
+#[test]
+fn f32_defaults_print_as_the_shortest_f32() {
+    assert_eq!(show_default(&toml::Value::Float(0.15f32 as f64), true), "0.15");
+    assert_eq!(show_default(&toml::Value::Float(1e-3f32 as f64), true), "0.001");
+    assert_eq!(show_default(&toml::Value::Float(1.0), true), "1.0");
+    assert_eq!(show_default(&toml::Value::Float(0.15f32 as f64), false), "0.15000000596046448");
+    let pair = toml::Value::Array(vec![toml::Value::Float(-0.1f32 as f64), toml::Value::Float(0.0)]);
+    assert_eq!(show_default(&pair, true), "[-0.1, 0.0]");
+}
+
 fn render() -> String {
     let mut enums: BTreeMap<&str, Vec<String>> = BTreeMap::new();
     for name in ["ActionMode", "RewardConfig"] {
@@ -344,7 +375,9 @@ fn render() -> String {
                     .defaults
                     .as_ref()
                     .and_then(|d| d.get(&field.name))
-                    .map_or("unset".to_string(), |v| format!("`{v}`"));
+                    .map_or("unset".to_string(), |v| {
+                        format!("`{}`", show_default(v, field.ty.contains("f32")))
+                    });
                 (toml_type(&field.ty, &enums), default)
             };
             out.push_str(&format!(

@@ -24,12 +24,15 @@ pub struct EnvBench {
     /// Total environment steps per second of a [`VecEnv`] of `vec_envs` environments on
     /// `vec_threads` threads.
     pub vec_steps_per_s: f64,
+    /// Number of environments of the vectorised run.
     pub vec_envs: usize,
+    /// Threads of the vectorised run.
     pub vec_threads: usize,
     /// Steps timed for the single environment.
     pub steps: usize,
     /// Physics steps per control step and solver iterations used.
     pub substeps: usize,
+    /// Rapier solver iterations per physics step.
     pub solver_iterations: usize,
 }
 

@@ -322,6 +322,7 @@ pub struct PhysicsConfig {
     /// defaults 30 Hz and 10, for piles; a firm grasp of light fingers needs stiffer contacts).
     /// Default 120 Hz and 10.
     pub contact_frequency: f64,
+    /// Damping ratio of the contact constraints, paired with `contact_frequency` (dimensionless). Default 10.
     pub contact_damping_ratio: f64,
 }
 
@@ -389,9 +390,11 @@ pub struct ObjectsConfig {
     pub table_height: f64,
     /// Table centre x and half extents (x, y) for every task but Slide. Default 0.55, (0.35, 0.45).
     pub table_center_x: f64,
+    /// Half extents (x, y) of the table top, metres. Default (0.35, 0.45).
     pub table_half_extents: [f64; 2],
     /// Slide's longer table: centre x and half extents. Default 0.9, (0.7, 0.45).
     pub slide_table_center_x: f64,
+    /// Half extents (x, y) of Slide's table top, metres. Default (0.7, 0.45).
     pub slide_table_half_extents: [f64; 2],
     /// Half edge of a block. Default 0.025 (5 cm cubes).
     pub block_half_size: f64,
@@ -405,8 +408,11 @@ pub struct ObjectsConfig {
     pub finger_friction: f64,
     /// Slide puck: radius, half height, mass and friction. Default 0.025, 0.02, 0.1, 0.1.
     pub puck_radius: f64,
+    /// Half height of Slide's puck, metres. Default 0.02.
     pub puck_half_height: f64,
+    /// Mass of Slide's puck, kg. Default 0.1.
     pub puck_mass: f64,
+    /// Friction coefficient of Slide's puck. Default 0.1.
     pub puck_friction: f64,
     /// Friction of Slide's table. Default 0.1.
     pub slide_table_friction: f64,
@@ -453,6 +459,7 @@ pub struct ControlConfig {
     /// Tool target box. Default x 0.25..0.8, y -0.35..0.35, z 0.412..0.9 (12 mm above the
     /// table, where the fingertips clear it by 3 mm).
     pub workspace_min: [f64; 3],
+    /// Upper corner of the tool target box (x, y, z), metres; see `workspace_min`.
     pub workspace_max: [f64; 3],
     /// Largest distance the commanded tool target may lead the measured tool, metres
     /// (anti wind-up when the hand is blocked), every task but Slide. Default 0.05.

@@ -11,14 +11,30 @@ use crate::world::{World, v3};
 #[serde(tag = "type", rename_all = "snake_case")]
 pub enum ShapeKind {
     /// A box centred on the frame origin.
-    Box { half_extents: [f64; 3] },
+    Box {
+        /// Half extents along the body's local axes, metres.
+        half_extents: [f64; 3],
+    },
     /// A cylinder about the frame's z axis, centred on the origin.
-    Cylinder { radius: f64, half_height: f64 },
+    Cylinder {
+        /// Radius, metres.
+        radius: f64,
+        /// Half length along the local z axis, metres.
+        half_height: f64,
+    },
     /// A sphere centred on the origin.
-    Sphere { radius: f64 },
+    Sphere {
+        /// Radius, metres.
+        radius: f64,
+    },
     /// A capsule about the frame's z axis: a segment of length `2 half_height` swept by
     /// `radius`.
-    Capsule { radius: f64, half_height: f64 },
+    Capsule {
+        /// Radius of the rounded ends and the shaft, metres.
+        radius: f64,
+        /// Half length of the straight shaft along local z (without the caps), metres.
+        half_height: f64,
+    },
 }
 
 /// One shape with its world pose and colour.
@@ -26,6 +42,7 @@ pub enum ShapeKind {
 pub struct SceneShape {
     /// What it belongs to: the URDF link name, `table`, `floor`, `object_<i>` or `goal_<i>`.
     pub name: String,
+    /// The shape and its dimensions.
     pub kind: ShapeKind,
     /// World position, m.
     pub translation: [f64; 3],
@@ -48,6 +65,7 @@ pub struct SceneShape {
 /// "translation", "rotation", "color"}]}`.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct Scene {
+    /// Every shape of the world at this instant, arm links, fingers, table and objects.
     pub entities: Vec<SceneShape>,
 }
 

@@ -26,6 +26,7 @@ pub enum Task {
 }
 
 impl Task {
+    /// Every task, in the order of the `Task` variants.
     pub const ALL: [Task; 5] = [
         Task::Reach,
         Task::Push,

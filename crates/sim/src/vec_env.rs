@@ -50,6 +50,7 @@ impl VecEnv {
         self.envs.len()
     }
 
+    /// Whether the vector holds no environment.
     pub fn is_empty(&self) -> bool {
         self.envs.is_empty()
     }
@@ -64,6 +65,7 @@ impl VecEnv {
         &self.envs
     }
 
+    /// The environments, mutably (e.g. to reset one with its own seed).
     pub fn envs_mut(&mut self) -> &mut [ArmEnv] {
         &mut self.envs
     }

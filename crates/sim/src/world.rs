@@ -11,9 +11,17 @@ use crate::{ArmEnvConfig, Task};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum ObjectShape {
     /// A cube with this half edge.
-    Block { half_size: f64 },
+    Block {
+        /// Half edge of the cube, metres.
+        half_size: f64,
+    },
     /// Slide's puck: a cylinder about z.
-    Puck { radius: f64, half_height: f64 },
+    Puck {
+        /// Radius, metres.
+        radius: f64,
+        /// Half height, metres.
+        half_height: f64,
+    },
 }
 
 impl ObjectShape {
@@ -29,10 +37,13 @@ impl ObjectShape {
 /// Linear and angular state of a rigid object, world frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ObjectState {
+    /// Centre of mass in the world frame (x, y, z), metres.
     pub position: [f64; 3],
     /// Quaternion (x, y, z, w).
     pub rotation: [f64; 4],
+    /// Linear velocity of the centre of mass, m/s, world frame.
     pub linear_velocity: [f64; 3],
+    /// Angular velocity, rad/s, world frame.
     pub angular_velocity: [f64; 3],
 }
 

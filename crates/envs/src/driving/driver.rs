@@ -25,6 +25,7 @@ pub struct HandCodedDriver {
     pub speed_gain: f64,
     /// Steering angle at steer = 1 and half width of the track, from the environment's config.
     pub max_steer: f64,
+    /// Half width of the track, m, from the environment's config (see `max_steer`).
     pub half_width: f64,
 }
 

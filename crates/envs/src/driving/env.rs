@@ -24,17 +24,25 @@ pub const SPEED_SCALE: f64 = 50.0;
 /// rad/s; `[24..=27]` wheel rolling speeds (front-left, front-right, rear-left, rear-right) /
 /// 50 m/s.
 pub const OBSERVATION_DIM: usize = 28;
+/// Index of the heading angle to the track axis, divided by π.
 pub const OBS_ANGLE: usize = 0;
+/// Index of the first of the [`RANGE_FINDERS`] range finders (distance to the track edge / 200 m).
 pub const OBS_RANGE_FINDERS: usize = 1;
+/// Index of the track position: lateral offset / half width, positive left, beyond ±1 off track.
 pub const OBS_TRACK_POS: usize = 20;
+/// Index of the speed along the car's axis / 50 m/s.
 pub const OBS_SPEED_X: usize = 21;
+/// Index of the lateral speed / 50 m/s, positive left.
 pub const OBS_SPEED_Y: usize = 22;
+/// Index of the yaw rate, rad/s.
 pub const OBS_YAW_RATE: usize = 23;
+/// Index of the first of the four wheel rolling speeds / 50 m/s (FL, FR, RL, RR).
 pub const OBS_WHEEL_SPEEDS: usize = 24;
 
 /// Parameters of [`DrivingTrack`]. Units are SI unless stated.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DrivingConfig {
+    /// The track's shape.
     pub track: TrackGeometry,
     /// Step time, s. Default 0.1.
     pub dt: f64,
@@ -43,6 +51,7 @@ pub struct DrivingConfig {
     pub max_steps: usize,
     /// Distance from the centre of mass to the front / rear axle, m. Default 1.2 / 1.4.
     pub front_axle: f64,
+    /// Distance from the centre of mass to the rear axle, m (see `front_axle`). Default 1.4.
     pub rear_axle: f64,
     /// Half the distance between left and right wheels, m. Default 0.8.
     pub half_track_width: f64,
@@ -104,6 +113,7 @@ impl Default for DrivingConfig {
 }
 
 impl DrivingConfig {
+    /// Checks every field's domain; the error names the field, its value and the domain.
     pub fn validate(&self) -> Result<(), EnvError> {
         let invalid = |field, value: f64, expected| {
             Err(EnvError::InvalidConfig {
@@ -161,7 +171,9 @@ impl DrivingConfig {
 /// State of the car (centre of mass).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CarState {
+    /// Position of the centre of mass in the plane of the track, x, m.
     pub x: f64,
+    /// Position of the centre of mass in the plane of the track, y, m.
     pub y: f64,
     /// Direction of the car's axis, rad.
     pub heading: f64,
@@ -208,6 +220,7 @@ pub struct DrivingTrack {
 }
 
 impl DrivingTrack {
+    /// A track environment with the given settings, seeded with `seed`; fails when `config` does not validate.
     pub fn new(config: DrivingConfig, seed: u64) -> Result<Self, EnvError> {
         config.validate()?;
         let spec = EnvSpec {
@@ -238,9 +251,11 @@ impl DrivingTrack {
         })
     }
 
+    /// The environment's settings.
     pub fn config(&self) -> &DrivingConfig {
         &self.config
     }
+    /// The car's current state.
     pub fn car(&self) -> &CarState {
         &self.car
     }
@@ -252,6 +267,7 @@ impl DrivingTrack {
     pub fn laps(&self) -> f64 {
         self.progress / self.config.track.length()
     }
+    /// Steps taken since the last reset.
     pub fn steps(&self) -> usize {
         self.steps
     }

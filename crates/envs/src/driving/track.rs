@@ -45,6 +45,7 @@ pub struct TrackPoint {
 }
 
 impl TrackGeometry {
+    /// Half the track's width, metres.
     pub fn half_width(&self) -> f64 {
         self.width / 2.0
     }

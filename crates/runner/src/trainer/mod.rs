@@ -45,11 +45,15 @@ pub use stats::{EpisodeSums, EpochSums, TestOutcome, UpdateMeans};
 /// Where the run is: the epoch and cycle to run next and what has been done so far.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Counters {
+    /// Epochs completed.
     pub epoch: usize,
     /// Next cycle within `epoch` (0 at an epoch's start).
     pub cycle: usize,
+    /// Environment steps, over all workers.
     pub env_steps: u64,
+    /// Training episodes, over all workers.
     pub episodes: u64,
+    /// Learner updates.
     pub updates: u64,
 }
 
@@ -194,6 +198,7 @@ impl Trainer {
         Self::new(config, run_dir, options, Box::new(SingleProcess))
     }
 
+    /// The progress counters as they stand.
     pub fn counters(&self) -> Counters {
         self.counters
     }
