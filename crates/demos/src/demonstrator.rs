@@ -2,6 +2,7 @@
 
 use herd_core::{GoalObs, Policy};
 use herd_sim::Task;
+use herd_sim::vec3::sub;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
@@ -9,16 +10,24 @@ use rand_distr::{Distribution, Normal};
 use crate::DemoOptions;
 use crate::observation::ObsView;
 use crate::params::ScriptParams;
-use crate::script::{Command, Jitter, Motion, OPEN, Script, sub};
+use crate::script::{Command, Jitter, Motion, OPEN, Script};
 
 /// How an episode is spoiled on purpose (drawn at [`Policy::reset`] for a
 /// [`DemoOptions::poor_fraction`] of the episodes).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum PoorKind {
     /// Uniform random actions for `len` steps from step `start`.
-    RandomActions { start: usize, len: usize },
+    RandomActions {
+        /// First step of the random stretch.
+        start: usize,
+        /// Number of steps of it.
+        len: usize,
+    },
     /// The block is released `after` steps into its (first) carry (grasping tasks).
-    EarlyRelease { after: usize },
+    EarlyRelease {
+        /// The step at which the gripper opens.
+        after: usize,
+    },
 }
 
 /// The scripted expert of every arm task, as a [`Policy`] working from the observation
@@ -74,6 +83,7 @@ impl ScriptedDemonstrator {
         self.rng = ChaCha8Rng::seed_from_u64(seed);
     }
 
+    /// The script's parameters.
     pub fn params(&self) -> &ScriptParams {
         &self.params
     }

@@ -5,6 +5,7 @@
 //! noise in the observation or the actions does not make the script dither.
 
 use herd_sim::Task;
+use herd_sim::vec3::{add, norm, scale, sub};
 
 use crate::observation::ObsView;
 use crate::params::ScriptParams;
@@ -135,15 +136,6 @@ fn hold(g: [f64; 3], gripper: f32) -> Command {
 
 // ---- small vector helpers ----------------------------------------------------------------
 
-pub(crate) fn add(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
-}
-pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-pub(crate) fn norm(a: [f64; 3]) -> f64 {
-    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
-}
 fn xy_distance(a: [f64; 3], b: [f64; 3]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
 }
@@ -179,9 +171,6 @@ fn inside_workspace(p: &ScriptParams, q: [f64; 3]) -> [f64; 3] {
     [clamp(0), clamp(1), q[2]]
 }
 
-fn scale(a: [f64; 3], s: f64) -> [f64; 3] {
-    [a[0] * s, a[1] * s, a[2] * s]
-}
 fn dot_xy(a: [f64; 3], b: [f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1]
 }

@@ -6,7 +6,8 @@ use std::path::Path;
 use urdf_rs::JointType;
 
 use crate::error::KinematicsError;
-use crate::pose::{Pose, cross, mat_vec, norm, scale, sub};
+use crate::pose::{Pose, mat_vec};
+use crate::vec3::{cross, norm, scale, sub};
 
 /// Position and velocity limits of one movable joint (rad and rad/s, or m and m/s for a
 /// prismatic joint). A continuous joint has infinite position limits.
@@ -465,7 +466,7 @@ fn build_chain(
 /// Translation of `pose` moved by `offset` expressed in `pose`'s own axes (test helper).
 #[cfg(test)]
 pub(crate) fn offset_point(pose: &Pose, offset: [f64; 3]) -> [f64; 3] {
-    crate::pose::add(pose.translation, mat_vec(&pose.rotation, offset))
+    crate::vec3::add(pose.translation, mat_vec(&pose.rotation, offset))
 }
 
 #[cfg(test)]

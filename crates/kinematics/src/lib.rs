@@ -61,6 +61,8 @@
 //! # Ok::<(), herd_kinematics::KinematicsError>(())
 //! ```
 
+#![warn(missing_docs)]
+
 // Small dense matrix code reads best with explicit row/column indices.
 #![allow(clippy::needless_range_loop)]
 
@@ -73,6 +75,7 @@ mod chain;
 mod error;
 mod ik;
 mod pose;
+pub mod vec3;
 
 #[cfg(feature = "bench")]
 pub mod bench;

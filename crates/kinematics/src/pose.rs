@@ -1,4 +1,7 @@
-//! Rigid transforms and the small 3-vector / 3x3 helpers the chain and the solver use.
+//! Rigid transforms and the 3x3 matrix helpers the chain and the solver use (3-vectors are in
+//! [`crate::vec3`]).
+
+use crate::vec3::{add, dot, norm, scale};
 
 /// A rigid transform: a frame's origin and axes expressed in its parent frame.
 ///
@@ -117,34 +120,6 @@ pub(crate) fn transpose(a: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
         [a[0][1], a[1][1], a[2][1]],
         [a[0][2], a[1][2], a[2][2]],
     ]
-}
-
-pub(crate) fn add(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
-}
-
-pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-pub(crate) fn scale(a: [f64; 3], s: f64) -> [f64; 3] {
-    [a[0] * s, a[1] * s, a[2] * s]
-}
-
-pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-pub(crate) fn norm(a: [f64; 3]) -> f64 {
-    dot(a, a).sqrt()
 }
 
 /// Rodrigues' formula for a unit axis.

@@ -1,6 +1,7 @@
 //! The arm environment: reset, step, observations, snapshots.
 
 use herd_core::{ActionSpace, Env, EnvSpec, GoalObs, GoalReward, Info, RewardKind, Step};
+use herd_kinematics::vec3::{norm, sub};
 use herd_kinematics::{Chain, IkSettings, IkSolver, IkTarget, JointLimit};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -699,14 +700,6 @@ impl Env for ArmEnv {
         self.set_desired_goal(&goal).ok()?;
         Some(self.observe())
     }
-}
-
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-fn norm(a: [f64; 3]) -> f64 {
-    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
 }
 
 fn clip_box(p: [f64; 3], min: [f64; 3], max: [f64; 3]) -> [f64; 3] {

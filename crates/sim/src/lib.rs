@@ -116,6 +116,8 @@
 //! every arm result in the README was measured with these limits. [`herd_core::Env::step`]
 //! panics on an action of the wrong length (use [`ArmEnv::try_step`] for an error).
 
+#![warn(missing_docs)]
+
 // The README's examples are doctests too.
 #[cfg(doctest)]
 #[doc = include_str!("../README.md")]
@@ -142,6 +144,7 @@ pub use config::{
     PANDA_URDF_LABEL, PhysicsConfig, RewardConfig, RobotConfig, UrdfSource,
 };
 pub use env::ArmEnv;
+pub use herd_kinematics::vec3;
 pub use error::SimError;
 #[cfg(feature = "render")]
 pub use render::render_png;

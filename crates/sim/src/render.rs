@@ -3,6 +3,7 @@
 
 use std::path::Path;
 
+use herd_kinematics::vec3::cross;
 use plotters::prelude::*;
 
 use crate::{Scene, SceneShape, ShapeKind, SimError};
@@ -19,14 +20,6 @@ fn rotate(q: [f64; 4], v: [f64; 3]) -> [f64; 3] {
     let c1 = cross(u, v);
     let c2 = cross(u, c1);
     [0, 1, 2].map(|k| v[k] + 2.0 * w * c1[k] + 2.0 * c2[k])
-}
-
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
 }
 
 /// Points on the shape's surface, world frame.

@@ -4,7 +4,8 @@ use crate::chain::Chain;
 use crate::error::{KinematicsError, check_finite, check_len};
 use crate::ik::qp::BoxQp;
 use crate::ik::{IkSettings, IkSolution, IkTarget};
-use crate::pose::{Pose, cross, dot, mat_mul, mat_vec, norm, rotation_log, scale, sub, transpose};
+use crate::pose::{Pose, mat_mul, mat_vec, rotation_log, transpose};
+use crate::vec3::{cross, dot, norm, scale, sub};
 
 /// Steps whose largest joint increment is below this are taken as a stall (rad or m).
 const STALL_STEP: f64 = 1e-9;
