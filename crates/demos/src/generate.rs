@@ -20,6 +20,7 @@ pub struct Generated {
     /// One [`SceneFrame`] per state of each kept episode (`T + 1`), when
     /// [`DemoOptions::record_scene`] is set.
     pub scenes: Option<Vec<Vec<SceneFrame>>>,
+    /// How many episodes were attempted and kept, and their mean figures.
     pub report: GenerateReport,
 }
 
@@ -47,8 +48,15 @@ pub struct GenerateReport {
     pub mean_return: f64,
 }
 
-/// The reset seed of episode `index` of a run seeded with `seed` (splitmix64 of both), so
-/// that episode `i` is the same whatever the thread count or the number of episodes.
+/// The reset seed of episode `index` of a run seeded with `seed`:
+/// `splitmix64(splitmix64(seed) ^ index · 0x9E3779B97F4A7C15)` (splitmix64 as in Steele,
+/// Lea and Flood, "Fast splittable pseudorandom number generators", OOPSLA 2014), so that
+/// episode `i` is the same whatever the thread count or the number of episodes.
+///
+/// The one episode seeding of the workspace: demo generation here, and the runner's
+/// `eval` and recorded demo files. Unlike `seed + k · stride`, the seeds of two runs with
+/// nearby base seeds (e.g. the workers of a data-parallel run, seeded `seed + rank · 10⁶`)
+/// do not overlap.
 pub fn episode_seed(seed: u64, index: u64) -> u64 {
     splitmix64(splitmix64(seed) ^ index.wrapping_mul(0x9E37_79B9_7F4A_7C15))
 }

@@ -11,18 +11,25 @@ use serde::Serialize;
 use crate::RunError;
 use crate::agent::Agent;
 use crate::checkpoint;
-use crate::record::{episode_seed, recording_meta, write_episodes};
+use crate::record::{recording_meta, write_episodes};
+use herd_demos::episode_seed;
 use crate::rollout::{Acting, Start};
 use crate::train::build_rollouts;
 
 /// The one-line summary of an evaluation (`--json`).
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct EvalSummary {
+    /// Share of successful episodes.
     pub success_rate: f64,
+    /// Mean undiscounted return.
     pub mean_return: f64,
+    /// Episodes run.
     pub episodes: usize,
+    /// Environment steps taken.
     pub env_steps: u64,
+    /// Wall time, seconds.
     pub wall_s: f64,
+    /// The checkpoint evaluated.
     pub checkpoint: PathBuf,
     /// Directory of the checkpoint's run.
     pub run_dir: PathBuf,
@@ -70,7 +77,8 @@ impl DrivingStyle {
 }
 
 /// Runs `episodes` deterministic episodes of the checkpoint's policy; episode `k` starts from
-/// a reset with [`episode_seed`]`(seed, k)` = `seed + 1e6 · k`.
+/// a reset with [`episode_seed`]`(seed, k)` (herd-demos' splitmix64 mix, the seeds demo
+/// generation uses).
 pub fn evaluate(
     checkpoint_path: &Path,
     episodes: usize,
@@ -108,7 +116,7 @@ pub fn evaluate_and_record(
     let mut kept = Vec::new();
     while done < episodes {
         let starts: Vec<Start> = (0..n_envs)
-            .map(|i| Start::Seeded(episode_seed(seed, done + i)))
+            .map(|i| Start::Seeded(episode_seed(seed, (done + i) as u64)))
             .collect();
         let round = rollouts.round_from(&mut agent, Acting::Deterministic, &mut rng, &starts)?;
         for e in round.episodes.into_iter().take(episodes - done) {
@@ -123,7 +131,7 @@ pub fn evaluate_and_record(
     }
     if let Some(path) = record {
         let meta = recording_meta(&config.env, &spec, EpisodeKind::Recording, seed)?;
-        let seeds: Vec<u64> = (0..kept.len()).map(|k| episode_seed(seed, k)).collect();
+        let seeds: Vec<u64> = (0..kept.len()).map(|k| episode_seed(seed, k as u64)).collect();
         write_episodes(path, &config.env, &meta, &kept, &seeds)?;
     }
     Ok(EvalSummary {

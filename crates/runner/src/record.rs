@@ -15,12 +15,7 @@ use herd_record::{DemoMeta, DemoWriter, EpisodeKind, SceneFrame, WriteReport, sh
 use crate::RunError;
 use crate::config::EnvConfig;
 use crate::demos::action_mode_name;
-use crate::envs::{WORKER_SEED_STRIDE, make_env};
-
-/// Reset seed of episode `k` of a recording or an evaluation made with `seed`.
-pub fn episode_seed(seed: u64, k: usize) -> u64 {
-    seed.wrapping_add(WORKER_SEED_STRIDE.wrapping_mul(k as u64))
-}
+use crate::envs::make_env;
 
 /// File metadata for episodes of `env` (whose spec is `spec`): task, dimensions, robot file
 /// and hash and action mode for the arm, the simulated step duration.
@@ -146,7 +141,7 @@ pub fn policy_episodes(
     let mut action = vec![0.0f32; spec.action.slice_len()];
     let (mut episodes, mut seeds, mut successes) = (Vec::new(), Vec::new(), 0usize);
     for k in 0..n {
-        let reset_seed = episode_seed(seed, k);
+        let reset_seed = herd_demos::episode_seed(seed, k as u64);
         let mut obs = environment.reset(Some(reset_seed));
         policy.reset();
         let episode_err = |source| RunError::Episode {

@@ -61,7 +61,7 @@ fn eval_record_writes_the_scored_episodes_with_scenes() {
         / 3.0;
     assert!((mean_return - summary.mean_return).abs() < 1e-9);
     let seeds: Vec<Option<u64>> = (0..3)
-        .map(|k| Some(herd_runner::record::episode_seed(9, k)))
+        .map(|k| Some(herd_demos::episode_seed(9, k)))
         .collect();
     assert_eq!(file.seeds, seeds);
     for (e, scenes) in file.episodes.iter().zip(&file.scenes) {
