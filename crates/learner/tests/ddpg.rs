@@ -1,6 +1,9 @@
 //! DDPG / TD3 / DQN behaviour: gradient checks of whole losses, determinism, checkpoints,
 //! allocation-free updates, NaN handling.
 
+mod common;
+
+use common::random_batch;
 use herd_core::Batch;
 use herd_learner::ddpg::MIN_SHARD_ROWS;
 use herd_learner::ddpg::{ActorTerms, SupervisedTerms, actor_loss_output_grad, critic_loss};
@@ -18,29 +21,6 @@ fn small_config() -> DdpgConfig {
     c.batch_capacity = 32;
     c.seed = 11;
     c
-}
-
-fn random_batch(rows: usize, demo_rows: usize, c: &DdpgConfig, seed: u64) -> Batch {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut b = Batch::with_capacity(c.observation_dim, c.goal_dim, c.action_dim, rows);
-    for r in 0..rows {
-        for _ in 0..c.observation_dim {
-            b.observations.push(rng.random_range(-1.0..1.0));
-            b.next_observations.push(rng.random_range(-1.0..1.0));
-        }
-        for _ in 0..c.goal_dim {
-            b.desired_goals.push(rng.random_range(-1.0..1.0));
-        }
-        for _ in 0..c.action_dim {
-            b.actions.push(rng.random_range(-c.max_u..c.max_u));
-        }
-        b.rewards
-            .push(if rng.random_bool(0.3) { 0.0 } else { -1.0 });
-        b.terminated
-            .push(if rng.random_bool(0.1) { 1.0 } else { 0.0 });
-        b.is_demo.push(r < demo_rows);
-    }
-    b
 }
 
 /// Central finite differences of `loss(params)` against `grad` over 80 random coordinates.

@@ -1,10 +1,10 @@
 //! The gradient seam for data-parallel workers: `update_synced` hands every gradient buffer
 //! to the `GradientSync` before Adam, and with the identity it is `update`.
 
-use herd_core::Batch;
+mod common;
+
+use common::random_batch;
 use herd_learner::{Ddpg, DdpgConfig, GradientSync, LocalSync};
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 
 fn config() -> DdpgConfig {
     let mut c = DdpgConfig::reference(5, 2, 2, 50);
@@ -12,27 +12,6 @@ fn config() -> DdpgConfig {
     c.batch_capacity = 32;
     c.seed = 3;
     c
-}
-
-fn batch(c: &DdpgConfig, rows: usize) -> Batch {
-    let mut rng = ChaCha8Rng::seed_from_u64(9);
-    let mut b = Batch::with_capacity(c.observation_dim, c.goal_dim, c.action_dim, rows);
-    for _ in 0..rows {
-        for _ in 0..c.observation_dim {
-            b.observations.push(rng.random_range(-1.0..1.0));
-            b.next_observations.push(rng.random_range(-1.0..1.0));
-        }
-        for _ in 0..c.goal_dim {
-            b.desired_goals.push(rng.random_range(-1.0..1.0));
-        }
-        for _ in 0..c.action_dim {
-            b.actions.push(rng.random_range(-1.0..1.0));
-        }
-        b.rewards.push(-1.0);
-        b.terminated.push(0.0);
-        b.is_demo.push(false);
-    }
-    b
 }
 
 /// Records the length of every buffer it sees and scales it, as a worker group would change
@@ -52,7 +31,7 @@ impl GradientSync for Recording {
 #[test]
 fn local_sync_is_the_plain_update() {
     let c = config();
-    let b = batch(&c, 16);
+    let b = random_batch(16, 0, &c, 9);
     let mut plain = Ddpg::new(c.clone()).unwrap();
     let mut synced = Ddpg::new(c).unwrap();
     for _ in 0..3 {
@@ -65,7 +44,7 @@ fn local_sync_is_the_plain_update() {
 #[test]
 fn every_gradient_goes_through_the_sync_before_adam() {
     let c = config();
-    let b = batch(&c, 16);
+    let b = random_batch(16, 0, &c, 9);
     let mut ddpg = Ddpg::new(c.clone()).unwrap();
     let (critic_len, actor_len) = (ddpg.critic().n_params(), ddpg.actor().n_params());
     let mut sync = Recording {
