@@ -127,7 +127,7 @@ fn replay_scenes(
 }
 
 /// Runs `n` episodes of `policy` in environments of `env` (episode `k` reset with
-/// [`episode_seed`]`(seed, k)`), keeping only successful ones if asked. Returns the kept
+/// [`herd_demos::episode_seed`]`(seed, k)`), keeping only successful ones if asked. Returns the kept
 /// episodes, their seeds and the success rate over all `n`.
 pub fn policy_episodes(
     env: &EnvConfig,
