@@ -42,7 +42,8 @@ pub struct MixProportions {
     pub replay: f32,
     /// Share of batch rows from `D_demo`, in `[0, 1]`.
     pub demo: f32,
-    /// Share of batch rows from `D_good` (or `D_best` after the switch), in `[0, 1]`; the three sum to 1.
+    /// Share of batch rows from `D_good` (from `D_best` until `D_good` holds more), in `[0, 1]`;
+    /// the three sum to 1.
     pub good: f32,
 }
 
@@ -158,7 +159,8 @@ pub struct IntegratedReplay {
 }
 
 impl IntegratedReplay {
-    /// The four buffers, empty but for `D_demo`, which holds the demonstrations; fails on an invalid `config` or demos that do not fit the dimensions.
+    /// The four buffers, empty, for transitions of the given dimensions; fails on a non-finite
+    /// `reward_threshold` or a capacity of zero.
     pub fn new(
         config: IntegratedConfig,
         observation_dim: usize,
@@ -195,11 +197,11 @@ impl IntegratedReplay {
     pub fn demo(&self) -> &ReplayBuffer {
         &self.demo
     }
-    /// `D_good`, transitions of episodes whose return passed the threshold.
+    /// `D_good`, the self-generated transitions with a reward above `reward_threshold`.
     pub fn good(&self) -> &TransitionRing {
         &self.good
     }
-    /// `D_best`, transitions of the best episodes so far.
+    /// `D_best`, the highest-reward transition of each self-generated episode.
     pub fn best(&self) -> &TransitionRing {
         &self.best
     }

@@ -14,9 +14,9 @@ pub struct Summary {
     pub kind: EpisodeKind,
     /// The task the episodes were recorded on.
     pub task: String,
-    /// The robot description's name (its URDF file name).
+    /// The robot description file as the metadata names it (see [`crate::DemoMeta::robot`]).
     pub robot: String,
-    /// SHA-256 of the URDF text the robot was built from, hex.
+    /// Lowercase hex SHA-256 of the robot file (see [`crate::DemoMeta::robot_sha256`]).
     pub robot_sha256: String,
     /// The action mode of the recorded actions (e.g. `cartesian`).
     pub action_mode: String,

@@ -44,7 +44,7 @@ pub fn content_sha256<'a>(
 /// What a checkpoint says about itself.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CheckpointMeta {
-    /// The checkpoint format's name and version; a reader refuses any other.
+    /// The checkpoint format's name and version ([`FORMAT`]; format 1 is still read).
     pub format: String,
     /// The full training config (TOML).
     pub config: String,

@@ -10,7 +10,8 @@ use herd_core::{GoalReward, RewardKind};
 /// `d_i < threshold`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GoalDistance {
-    /// Number of 3-D points in a goal (1 for the Fetch tasks, one per block when stacking); a goal has `3 * points` values.
+    /// Number of 3-D points in a goal (1 for the Fetch tasks, one per block when stacking); a
+    /// goal has `3 * points` values.
     pub points: usize,
     /// Success distance per point, metres (0.05 for the Fetch tasks).
     pub threshold: f32,
