@@ -3,7 +3,7 @@
 use std::path::Path;
 
 use herd_record::{DemoMeta, DemoWriter, EpisodeKind, WriteReport, sha256_hex};
-use herd_sim::{ArmEnvConfig, Task};
+use herd_sim::{ActionMode, ArmEnvConfig, Task};
 
 use crate::{DemoError, DemoOptions, Generated};
 
@@ -27,14 +27,12 @@ pub fn demo_meta(
     } else {
         10 + 15 * config.object_count()
     };
-    let mut meta = DemoMeta::new(config.task.name(), observation_dim, 3 * points, 4);
-    meta.kind = EpisodeKind::Demo;
-    let urdf = config.robot.urdf_source()?;
-    meta.robot = urdf.label.display().to_string();
-    meta.robot_sha256 = sha256_hex(urdf.text.as_bytes());
-    meta.action_mode = "cartesian".into();
-    meta.seed = Some(seed);
-    meta.step_duration_ns = (config.physics.control_period * 1e9).round() as u64;
+    let mut meta = arm_meta(
+        config,
+        [observation_dim, 3 * points, 4],
+        EpisodeKind::Demo,
+        seed,
+    )?;
     let generator = &mut meta.generator;
     generator.insert("demonstrator".into(), "scripted".into());
     for (key, value) in options.metadata() {
@@ -49,6 +47,36 @@ pub fn demo_meta(
         generated.report.success_rate.to_string(),
     );
     Ok(meta)
+}
+
+/// The metadata every file of episodes of the arm environment `config` carries, demos and
+/// recordings alike: task, `dims` (observation, goal and action lengths), `kind`, `seed`, the
+/// robot file and its SHA-256, the action mode and the control period as the step duration.
+/// Fails when the robot file cannot be read.
+pub fn arm_meta(
+    config: &ArmEnvConfig,
+    dims: [usize; 3],
+    kind: EpisodeKind,
+    seed: u64,
+) -> Result<DemoMeta, DemoError> {
+    let [observation_dim, goal_dim, action_dim] = dims;
+    let mut meta = DemoMeta::new(config.task.name(), observation_dim, goal_dim, action_dim);
+    meta.kind = kind;
+    let urdf = config.robot.urdf_source()?;
+    meta.robot = urdf.label.display().to_string();
+    meta.robot_sha256 = sha256_hex(urdf.text.as_bytes());
+    meta.action_mode = action_mode_name(config.action_mode).into();
+    meta.seed = Some(seed);
+    meta.step_duration_ns = (config.physics.control_period * 1e9).round() as u64;
+    Ok(meta)
+}
+
+/// The name of an action mode in a file's metadata (`cartesian`, `joint`).
+pub fn action_mode_name(mode: ActionMode) -> &'static str {
+    match mode {
+        ActionMode::Cartesian => "cartesian",
+        ActionMode::Joint => "joint",
+    }
 }
 
 /// Writes `generated` (made from `config` with `seed` and `options`) to the MCAP demo file

@@ -26,13 +26,7 @@ pub struct Demos {
 /// The action-mode name a demo file must carry for this environment.
 pub fn action_mode_name(env: &EnvConfig) -> Option<String> {
     match env {
-        EnvConfig::Arm(arm) => Some(
-            match arm.action_mode {
-                herd_sim::ActionMode::Cartesian => "cartesian",
-                herd_sim::ActionMode::Joint => "joint",
-            }
-            .to_string(),
-        ),
+        EnvConfig::Arm(arm) => Some(herd_demos::action_mode_name(arm.action_mode).to_string()),
         _ => None,
     }
 }

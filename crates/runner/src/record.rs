@@ -10,43 +10,28 @@
 use std::path::Path;
 
 use herd_core::{ActionSpace, EnvSpec, Episode, Policy};
-use herd_record::{DemoMeta, DemoWriter, EpisodeKind, SceneFrame, WriteReport, sha256_hex};
+use herd_record::{DemoMeta, DemoWriter, EpisodeKind, SceneFrame, WriteReport};
 
 use crate::RunError;
 use crate::config::EnvConfig;
-use crate::demos::action_mode_name;
 use crate::envs::make_env;
 
 /// File metadata for episodes of `env` (whose spec is `spec`): task, dimensions, robot file
-/// and hash and action mode for the arm, the simulated step duration.
+/// and hash and action mode for the arm (herd-demos' [`herd_demos::arm_meta`]), the simulated
+/// step duration.
 pub fn recording_meta(
     env: &EnvConfig,
     spec: &EnvSpec,
     kind: EpisodeKind,
     seed: u64,
 ) -> Result<DemoMeta, RunError> {
-    let mut meta = DemoMeta::new(
-        &spec.name,
-        spec.observation_dim,
-        spec.goal_dim,
-        spec.action.slice_len(),
-    );
-    meta.kind = kind;
-    meta.seed = Some(seed);
-    meta.action_mode = match (action_mode_name(env), &spec.action) {
-        (Some(mode), _) => mode,
-        (None, ActionSpace::Continuous { .. }) => "continuous".into(),
-        (None, ActionSpace::Discrete { .. }) => "discrete".into(),
-    };
+    let dims = [spec.observation_dim, spec.goal_dim, spec.action.slice_len()];
+    let mut meta = DemoMeta::new(&spec.name, dims[0], dims[1], dims[2]);
     match env {
+        // The arm's metadata is herd-demos' (the same for generated demos and recordings).
         EnvConfig::Arm(arm) => {
-            let urdf = arm
-                .robot
-                .urdf_source()
-                .map_err(|e| RunError::Env(e.to_string()))?;
-            meta.robot = urdf.label.display().to_string();
-            meta.robot_sha256 = sha256_hex(urdf.text.as_bytes());
-            meta.step_duration_ns = (arm.physics.control_period * 1e9).round() as u64;
+            return herd_demos::arm_meta(arm, dims, kind, seed)
+                .map_err(|e| RunError::Env(e.to_string()));
         }
         EnvConfig::Pendulum => meta.step_duration_ns = 50_000_000,
         EnvConfig::Driving { .. } => {
@@ -54,6 +39,12 @@ pub fn recording_meta(
         }
         EnvConfig::BitFlip { .. } => {}
     }
+    meta.kind = kind;
+    meta.seed = Some(seed);
+    meta.action_mode = match spec.action {
+        ActionSpace::Continuous { .. } => "continuous".into(),
+        ActionSpace::Discrete { .. } => "discrete".into(),
+    };
     Ok(meta)
 }
 
