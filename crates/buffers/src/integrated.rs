@@ -38,8 +38,12 @@ impl Default for IntegratedConfig {
 /// [`IntegratedReplay::good_source`]). Each in `[0, 1]`, summing to 1 (±1e-4).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MixProportions {
+    /// Share of batch rows from `D_replay`, in `[0, 1]`.
     pub replay: f32,
+    /// Share of batch rows from `D_demo`, in `[0, 1]`.
     pub demo: f32,
+    /// Share of batch rows from `D_good` (from `D_best` until `D_good` holds more), in `[0, 1]`;
+    /// the three sum to 1.
     pub good: f32,
 }
 
@@ -51,6 +55,7 @@ impl MixProportions {
         Ok(mix)
     }
 
+    /// Checks that each share is finite, in `[0, 1]`, and that they sum to 1 (within 1e-4).
     pub fn validate(&self) -> Result<(), BufferError> {
         let MixProportions { replay, demo, good } = *self;
         let invalid = |reason| BufferError::InvalidProportions {
@@ -121,9 +126,13 @@ pub enum GoodSource {
 /// Row counts of one [`IntegratedReplay::sample_mixed`] call.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct MixRows {
+    /// Rows from `D_replay`.
     pub replay: usize,
+    /// Rows from `D_demo`.
     pub demo: usize,
+    /// Rows from `D_good` or `D_best`.
     pub good: usize,
+    /// Which of the two the `good` rows come from.
     pub good_source: GoodSource,
 }
 
@@ -150,6 +159,8 @@ pub struct IntegratedReplay {
 }
 
 impl IntegratedReplay {
+    /// The four buffers, empty, for transitions of the given dimensions; fails on a non-finite
+    /// `reward_threshold` or a capacity of zero.
     pub fn new(
         config: IntegratedConfig,
         observation_dim: usize,
@@ -174,18 +185,23 @@ impl IntegratedReplay {
         })
     }
 
+    /// The settings the buffers were built with.
     pub fn config(&self) -> &IntegratedConfig {
         &self.config
     }
+    /// `D_replay`, the agent's own episodes.
     pub fn replay(&self) -> &ReplayBuffer {
         &self.replay
     }
+    /// `D_demo`, the demonstrations.
     pub fn demo(&self) -> &ReplayBuffer {
         &self.demo
     }
+    /// `D_good`, the self-generated transitions with a reward above `reward_threshold`.
     pub fn good(&self) -> &TransitionRing {
         &self.good
     }
+    /// `D_best`, the highest-reward transition of each self-generated episode.
     pub fn best(&self) -> &TransitionRing {
         &self.best
     }

@@ -91,6 +91,8 @@
 //! # Ok::<(), herd_demos::DemoError>(())
 //! ```
 
+#![warn(missing_docs)]
+
 // The README's examples are doctests too.
 #[cfg(doctest)]
 #[doc = include_str!("../README.md")]
@@ -112,7 +114,7 @@ pub use command::{
 };
 pub use demonstrator::{PoorKind, ScriptedDemonstrator};
 pub use error::DemoError;
-pub use file::{demo_meta, write_demo_file};
+pub use file::{action_mode_name, arm_meta, demo_meta, write_demo_file};
 pub use generate::{GenerateReport, Generated, episode_seed, generate, generate_with};
 pub use options::DemoOptions;
 pub use params::ScriptParams;

@@ -15,22 +15,18 @@ use crate::rollout::Start;
 
 /// Demo episodes of a run and their buffer.
 pub struct Demos {
+    /// The demonstration episodes, as read from the file.
     pub episodes: Vec<Episode>,
     /// Generator seed of each episode, where the file has one (needed for resets).
     pub seeds: Vec<Option<u64>>,
+    /// The same episodes in a replay buffer, for batches.
     pub buffer: ReplayBuffer,
 }
 
 /// The action-mode name a demo file must carry for this environment.
 pub fn action_mode_name(env: &EnvConfig) -> Option<String> {
     match env {
-        EnvConfig::Arm(arm) => Some(
-            match arm.action_mode {
-                herd_sim::ActionMode::Cartesian => "cartesian",
-                herd_sim::ActionMode::Joint => "joint",
-            }
-            .to_string(),
-        ),
+        EnvConfig::Arm(arm) => Some(herd_demos::action_mode_name(arm.action_mode).to_string()),
         _ => None,
     }
 }

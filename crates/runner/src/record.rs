@@ -10,48 +10,28 @@
 use std::path::Path;
 
 use herd_core::{ActionSpace, EnvSpec, Episode, Policy};
-use herd_record::{DemoMeta, DemoWriter, EpisodeKind, SceneFrame, WriteReport, sha256_hex};
+use herd_record::{DemoMeta, DemoWriter, EpisodeKind, SceneFrame, WriteReport};
 
 use crate::RunError;
 use crate::config::EnvConfig;
-use crate::demos::action_mode_name;
-use crate::envs::{WORKER_SEED_STRIDE, make_env};
-
-/// Reset seed of episode `k` of a recording or an evaluation made with `seed`.
-pub fn episode_seed(seed: u64, k: usize) -> u64 {
-    seed.wrapping_add(WORKER_SEED_STRIDE.wrapping_mul(k as u64))
-}
+use crate::envs::make_env;
 
 /// File metadata for episodes of `env` (whose spec is `spec`): task, dimensions, robot file
-/// and hash and action mode for the arm, the simulated step duration.
+/// and hash and action mode for the arm (herd-demos' [`herd_demos::arm_meta`]), the simulated
+/// step duration.
 pub fn recording_meta(
     env: &EnvConfig,
     spec: &EnvSpec,
     kind: EpisodeKind,
     seed: u64,
 ) -> Result<DemoMeta, RunError> {
-    let mut meta = DemoMeta::new(
-        &spec.name,
-        spec.observation_dim,
-        spec.goal_dim,
-        spec.action.slice_len(),
-    );
-    meta.kind = kind;
-    meta.seed = Some(seed);
-    meta.action_mode = match (action_mode_name(env), &spec.action) {
-        (Some(mode), _) => mode,
-        (None, ActionSpace::Continuous { .. }) => "continuous".into(),
-        (None, ActionSpace::Discrete { .. }) => "discrete".into(),
-    };
+    let dims = [spec.observation_dim, spec.goal_dim, spec.action.slice_len()];
+    let mut meta = DemoMeta::new(&spec.name, dims[0], dims[1], dims[2]);
     match env {
+        // The arm's metadata is herd-demos' (the same for generated demos and recordings).
         EnvConfig::Arm(arm) => {
-            let urdf = arm
-                .robot
-                .urdf_source()
-                .map_err(|e| RunError::Env(e.to_string()))?;
-            meta.robot = urdf.label.display().to_string();
-            meta.robot_sha256 = sha256_hex(urdf.text.as_bytes());
-            meta.step_duration_ns = (arm.physics.control_period * 1e9).round() as u64;
+            return herd_demos::arm_meta(arm, dims, kind, seed)
+                .map_err(|e| RunError::Env(e.to_string()));
         }
         EnvConfig::Pendulum => meta.step_duration_ns = 50_000_000,
         EnvConfig::Driving { .. } => {
@@ -59,6 +39,12 @@ pub fn recording_meta(
         }
         EnvConfig::BitFlip { .. } => {}
     }
+    meta.kind = kind;
+    meta.seed = Some(seed);
+    meta.action_mode = match spec.action {
+        ActionSpace::Continuous { .. } => "continuous".into(),
+        ActionSpace::Discrete { .. } => "discrete".into(),
+    };
     Ok(meta)
 }
 
@@ -132,7 +118,7 @@ fn replay_scenes(
 }
 
 /// Runs `n` episodes of `policy` in environments of `env` (episode `k` reset with
-/// [`episode_seed`]`(seed, k)`), keeping only successful ones if asked. Returns the kept
+/// [`herd_demos::episode_seed`]`(seed, k)`), keeping only successful ones if asked. Returns the kept
 /// episodes, their seeds and the success rate over all `n`.
 pub fn policy_episodes(
     env: &EnvConfig,
@@ -146,7 +132,7 @@ pub fn policy_episodes(
     let mut action = vec![0.0f32; spec.action.slice_len()];
     let (mut episodes, mut seeds, mut successes) = (Vec::new(), Vec::new(), 0usize);
     for k in 0..n {
-        let reset_seed = episode_seed(seed, k);
+        let reset_seed = herd_demos::episode_seed(seed, k as u64);
         let mut obs = environment.reset(Some(reset_seed));
         policy.reset();
         let episode_err = |source| RunError::Episode {
