@@ -154,6 +154,14 @@ fn runner(seed: u8) -> TestRunner {
     )
 }
 
+/// The most a read of a `len`-byte file may hold: 16 times the file, plus a fixed 128 KiB
+/// for what any read builds whatever the file's size (the config parsed from its text, the
+/// learner's and the environments' fixed workspaces). The test files are a few KB, where the
+/// fixed part dominates; a read sized by a count the file claims would hold megabytes.
+fn bound(len: usize) -> usize {
+    16 * len + 128 * 1024
+}
+
 #[test]
 fn fuzz_resume_state() {
     let run = trained_run();
@@ -166,6 +174,7 @@ fn fuzz_resume_state() {
     trainer.import_state(&run.state, &file).unwrap();
 
     let worst = std::cell::Cell::new(0.0f64);
+    let worst_bytes = std::cell::Cell::new(0usize);
     let decoded = std::cell::Cell::new(0u32);
     let accepted = std::cell::Cell::new(0u32);
     let start = Instant::now();
@@ -186,6 +195,8 @@ fn fuzz_resume_state() {
                 let (result, peak) =
                     peak_alloc::peak_during(|| trainer.import_state(&bytes, &file));
                 worst.set(worst.get().max(peak as f64 / bytes.len().max(1) as f64));
+            worst_bytes.set(worst_bytes.get().max(peak));
+                worst_bytes.set(worst_bytes.get().max(peak));
                 match result {
                     Ok(()) => accepted.set(accepted.get() + 1),
                     Err(e) => prop_assert!(e.to_string().contains(&name), "{}", e),
@@ -204,8 +215,10 @@ fn fuzz_resume_state() {
         worst.get()
     );
     assert!(
-        worst.get() < 16.0,
-        "a state read held {:.1} x the file",
+        worst_bytes.get() < bound(run.state.len()),
+        "a state read held {} bytes for a file of {} ({:.1} x)",
+        worst_bytes.get(),
+        run.state.len(),
         worst.get()
     );
 }
@@ -219,6 +232,7 @@ fn fuzz_checkpoints() {
     checkpoint::load(&file).unwrap();
 
     let worst = std::cell::Cell::new(0.0f64);
+    let worst_bytes = std::cell::Cell::new(0usize);
     let accepted = std::cell::Cell::new(0u32);
     let start = Instant::now();
     runner(12)
@@ -230,6 +244,7 @@ fn fuzz_checkpoints() {
             std::fs::write(&file, &bytes).unwrap();
             let (result, peak) = peak_alloc::peak_during(|| checkpoint::load(&file));
             worst.set(worst.get().max(peak as f64 / bytes.len().max(1) as f64));
+            worst_bytes.set(worst_bytes.get().max(peak));
             match result {
                 Ok(_) => accepted.set(accepted.get() + 1),
                 Err(e) => prop_assert!(e.to_string().contains(&name), "{}", e),
@@ -246,8 +261,10 @@ fn fuzz_checkpoints() {
         worst.get()
     );
     assert!(
-        worst.get() < 16.0,
-        "a checkpoint read held {:.1} x the file",
+        worst_bytes.get() < bound(run.checkpoint.len()),
+        "a checkpoint read held {} bytes for a file of {} ({:.1} x)",
+        worst_bytes.get(),
+        run.checkpoint.len(),
         worst.get()
     );
 }

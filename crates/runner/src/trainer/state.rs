@@ -446,6 +446,7 @@ impl Trainer {
             RunError::Buffer(source) => err(source.to_string()),
             RunError::Learner(source) => err(source.to_string()),
             RunError::Env(message) => err(message),
+            RunError::EnvBuild { env, source } => err(format!("environment {env}: {source}")),
             other => other,
         })
     }
