@@ -70,8 +70,9 @@ pub fn print(text: impl std::fmt::Display) -> Result<()> {
     if STDOUT_CLOSED.load(Ordering::Relaxed) {
         return Ok(());
     }
+    let line = format!("{text}\n");
     let mut out = std::io::stdout().lock();
-    match writeln!(out, "{text}").and_then(|()| out.flush()) {
+    match out.write_all(line.as_bytes()).and_then(|()| out.flush()) {
         Ok(()) => Ok(()),
         Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {
             STDOUT_CLOSED.store(true, Ordering::Relaxed);
@@ -83,7 +84,12 @@ pub fn print(text: impl std::fmt::Display) -> Result<()> {
 
 /// Prints `text` and a newline to standard error, for progress and warnings. A write error
 /// is dropped: there is nowhere left to report it, and a message must never end the process.
+///
+/// The line is formatted first and written in one piece: standard error is unbuffered, so
+/// writing the formatted parts one by one would let the lines of MPI ranks that print at the
+/// same moment (they share the launcher's stderr) interleave mid-line.
 pub fn eprint(text: impl std::fmt::Display) {
+    let line = format!("{text}\n");
     let mut err = std::io::stderr().lock();
-    let _ = writeln!(err, "{text}").and_then(|()| err.flush());
+    let _ = err.write_all(line.as_bytes()).and_then(|()| err.flush());
 }
