@@ -348,7 +348,13 @@ fn td3_resumes_bit_exactly_after_kills_and_old_state_files_are_refused() {
     bytes[8..12].copy_from_slice(&1u32.to_le_bytes());
     std::fs::write(&state, bytes).unwrap();
     let out = xtask()
-        .args(["train", "--resume", killed.to_str().unwrap(), "--epochs", "5"])
+        .args([
+            "train",
+            "--resume",
+            killed.to_str().unwrap(),
+            "--epochs",
+            "5",
+        ])
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);

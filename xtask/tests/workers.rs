@@ -444,7 +444,10 @@ fn sigkill_and_resume(td3: bool) {
     // Resumed, then killed again once epoch 1's set is in place.
     kill_job_at(&resume_args(k, 2), "epoch.state", 1);
     let (ok, stderr) = finish(xtask(
-        &resume_args(k, 2).iter().map(String::as_str).collect::<Vec<_>>(),
+        &resume_args(k, 2)
+            .iter()
+            .map(String::as_str)
+            .collect::<Vec<_>>(),
     ));
     assert!(ok, "the final resume failed:\n{stderr}");
     assert_same_run(&reference, &killed);
@@ -456,9 +459,7 @@ fn sigkill_and_resume(td3: bool) {
         (3, "trained by 2 workers and this resume has 3 workers"),
     ] {
         let args = resume_args(k, workers);
-        let (ok, stderr) = finish(xtask(
-            &args.iter().map(String::as_str).collect::<Vec<_>>(),
-        ));
+        let (ok, stderr) = finish(xtask(&args.iter().map(String::as_str).collect::<Vec<_>>()));
         assert!(!ok, "a resume with {workers} workers was accepted");
         assert!(
             stderr.contains(says) && stderr.contains("--workers 2"),
@@ -491,9 +492,16 @@ fn rank_and_pid(line: &str) -> (usize, u32) {
 
 /// Evaluates a checkpoint with xtask: it must load.
 fn assert_loadable(checkpoint: &Path) {
-    let out = xtask(&["eval", "--checkpoint", checkpoint.to_str().unwrap(), "--episodes", "1", "--json"])
-        .output()
-        .unwrap();
+    let out = xtask(&[
+        "eval",
+        "--checkpoint",
+        checkpoint.to_str().unwrap(),
+        "--episodes",
+        "1",
+        "--json",
+    ])
+    .output()
+    .unwrap();
     assert!(
         out.status.success(),
         "{} does not load: {}",

@@ -62,7 +62,6 @@
 //! ```
 
 #![warn(missing_docs)]
-
 // Small dense matrix code reads best with explicit row/column indices.
 #![allow(clippy::needless_range_loop)]
 

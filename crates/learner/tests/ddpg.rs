@@ -5,8 +5,8 @@ mod common;
 
 use common::random_batch;
 use herd_core::Batch;
-use herd_learner::ddpg::{MAX_SHARD_ROWS, MIN_SHARD_ROWS};
 use herd_learner::ddpg::{ActorTerms, SupervisedTerms, actor_loss_output_grad, critic_loss};
+use herd_learner::ddpg::{MAX_SHARD_ROWS, MIN_SHARD_ROWS};
 use herd_learner::{
     BehaviourCloning, Ddpg, DdpgConfig, Dqn, DqnConfig, LearnerError, NormSettings,
     SupervisedCritic, Td3Options, TdLoss,

@@ -12,9 +12,9 @@ use crate::RunError;
 use crate::agent::Agent;
 use crate::checkpoint;
 use crate::record::{recording_meta, write_episodes};
-use herd_demos::episode_seed;
 use crate::rollout::{Acting, Start};
 use crate::train::build_rollouts;
+use herd_demos::episode_seed;
 
 /// The one-line summary of an evaluation (`--json`).
 #[derive(Debug, Clone, Serialize, PartialEq)]
@@ -131,7 +131,9 @@ pub fn evaluate_and_record(
     }
     if let Some(path) = record {
         let meta = recording_meta(&config.env, &spec, EpisodeKind::Recording, seed)?;
-        let seeds: Vec<u64> = (0..kept.len()).map(|k| episode_seed(seed, k as u64)).collect();
+        let seeds: Vec<u64> = (0..kept.len())
+            .map(|k| episode_seed(seed, k as u64))
+            .collect();
         write_episodes(path, &config.env, &meta, &kept, &seeds)?;
     }
     Ok(EvalSummary {

@@ -189,11 +189,23 @@ fn show_default(value: &toml::Value, is_f32: bool) -> String {
 
 #[test]
 fn f32_defaults_print_as_the_shortest_f32() {
-    assert_eq!(show_default(&toml::Value::Float(0.15f32 as f64), true), "0.15");
-    assert_eq!(show_default(&toml::Value::Float(1e-3f32 as f64), true), "0.001");
+    assert_eq!(
+        show_default(&toml::Value::Float(0.15f32 as f64), true),
+        "0.15"
+    );
+    assert_eq!(
+        show_default(&toml::Value::Float(1e-3f32 as f64), true),
+        "0.001"
+    );
     assert_eq!(show_default(&toml::Value::Float(1.0), true), "1.0");
-    assert_eq!(show_default(&toml::Value::Float(0.15f32 as f64), false), "0.15000000596046448");
-    let pair = toml::Value::Array(vec![toml::Value::Float(-0.1f32 as f64), toml::Value::Float(0.0)]);
+    assert_eq!(
+        show_default(&toml::Value::Float(0.15f32 as f64), false),
+        "0.15000000596046448"
+    );
+    let pair = toml::Value::Array(vec![
+        toml::Value::Float(-0.1f32 as f64),
+        toml::Value::Float(0.0),
+    ]);
     assert_eq!(show_default(&pair, true), "[-0.1, 0.0]");
 }
 

@@ -195,7 +195,7 @@ fn fuzz_resume_state() {
                 let (result, peak) =
                     peak_alloc::peak_during(|| trainer.import_state(&bytes, &file));
                 worst.set(worst.get().max(peak as f64 / bytes.len().max(1) as f64));
-            worst_bytes.set(worst_bytes.get().max(peak));
+                worst_bytes.set(worst_bytes.get().max(peak));
                 worst_bytes.set(worst_bytes.get().max(peak));
                 match result {
                     Ok(()) => accepted.set(accepted.get() + 1),

@@ -527,7 +527,10 @@ impl ArmEnv {
             .map(|(q, t)| q + t / stiffness)
             .collect();
         // The motors take f32 targets: one beyond f32 is as unusable as a NaN.
-        if !targets.iter().all(|t| t.is_finite() && t.abs() <= f32::MAX as f64) {
+        if !targets
+            .iter()
+            .all(|t| t.is_finite() && t.abs() <= f32::MAX as f64)
+        {
             return false;
         }
         self.world.set_arm_targets(&targets);

@@ -144,8 +144,8 @@ pub use config::{
     PANDA_URDF_LABEL, PhysicsConfig, RewardConfig, RobotConfig, UrdfSource,
 };
 pub use env::ArmEnv;
-pub use herd_kinematics::vec3;
 pub use error::SimError;
+pub use herd_kinematics::vec3;
 #[cfg(feature = "render")]
 pub use render::render_png;
 pub use reward::GoalDistance;
