@@ -21,6 +21,7 @@ mod gen_demos;
 mod import_npz;
 mod inspect;
 mod output;
+mod probe;
 mod report;
 mod signals;
 mod train;
@@ -59,6 +60,9 @@ enum Command {
     Table(report::TableArgs),
     /// Speed figures (not tests).
     Bench(bench::BenchArgs),
+    /// How well a checkpoint's critic ranks demo actions against the policy's (the Q-filter's
+    /// decision), measured by rollouts from demo states.
+    ProbeQFilter(probe::ProbeArgs),
     /// Convert a reference `.npz` demo file (pickled per-step dicts or numeric) to MCAP.
     ImportNpz(import_npz::ImportNpzArgs),
 }
@@ -81,5 +85,6 @@ fn run(cli: Cli, stop: std::sync::Arc<std::sync::atomic::AtomicBool>) -> Result<
         Command::Table(args) => report::table(args),
         Command::Bench(args) => bench::run(args),
         Command::ImportNpz(args) => import_npz::run(args),
+        Command::ProbeQFilter(args) => probe::run(args),
     }
 }

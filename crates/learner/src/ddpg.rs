@@ -884,6 +884,54 @@ impl Ddpg {
         self.act_ws.x = x;
     }
 
+    /// `Q(s, a)` of the (first) critic for `rows` given actions (row-major observations, goals
+    /// and actions, actions in the environment's units); writes one value per row to
+    /// `q_values`. The Q-filter compares these values for the demonstrator's actions with
+    /// the ones [`Ddpg::act`] reports for the policy's.
+    pub fn q_values(
+        &mut self,
+        observations: &[f32],
+        goals: &[f32],
+        actions: &[f32],
+        rows: usize,
+        q_values: &mut [f32],
+    ) {
+        let c = &self.config;
+        let input = c.observation_dim + c.goal_dim;
+        let width = input + c.action_dim;
+        if rows > self.act_ws.capacity {
+            self.act_ws = ActWorkspace {
+                x: vec![0.0; rows * width],
+                actor_cache: self.actor.cache(rows),
+                critic_cache: self.critics[0].net.cache(rows),
+                capacity: rows,
+            };
+        }
+        let mut x = std::mem::take(&mut self.act_ws.x);
+        normalise_inputs(
+            &self.obs_norm,
+            &self.goal_norm,
+            observations,
+            goals,
+            rows,
+            &mut x[..rows * input],
+        );
+        let act = c.action_dim;
+        for k in 0..act {
+            for r in 0..rows {
+                x[(input + k) * rows + r] = actions[r * act + k] / c.max_u;
+            }
+        }
+        let q = self.critics[0].net.forward(
+            &x[..rows * width],
+            rows,
+            &mut self.act_ws.critic_cache,
+            Par::Seq,
+        );
+        q_values[..rows].copy_from_slice(q);
+        self.act_ws.x = x;
+    }
+
     /// The generator of the TD3 target-smoothing noise (also the one that drew the initial
     /// weights): with [`Ddpg::export_tensors`], everything a resumed run needs to continue
     /// bit for bit. It is not a tensor, so checkpoints do not carry it.

@@ -181,6 +181,25 @@ impl Agent {
         }
     }
 
+    /// `Q(s, a)` of the critic for given actions (DDPG and TD3 only: DQN has no critic of
+    /// continuous actions, and `None` comes back); also the discount the learner uses.
+    pub fn q_values(
+        &mut self,
+        observations: &[f32],
+        goals: &[f32],
+        actions: &[f32],
+        rows: usize,
+        q: &mut [f32],
+    ) -> Option<f32> {
+        match self {
+            Agent::Ddpg { learner, .. } => {
+                learner.q_values(observations, goals, actions, rows, q);
+                Some(learner.config().gamma)
+            }
+            Agent::Dqn(_) => None,
+        }
+    }
+
     /// One update on `batch` in one process.
     pub fn update(
         &mut self,

@@ -74,6 +74,7 @@ mod error;
 pub mod eval;
 pub mod log;
 pub mod plot;
+pub mod probe;
 pub mod record;
 pub mod rollout;
 pub mod summary;
