@@ -123,3 +123,58 @@ pub fn sgemm_gflops(size: usize, threads: usize, min_time: Duration) -> f64 {
     }
     2.0 * (size as f64).powi(3) * n as f64 / start.elapsed().as_secs_f64() / 1e9
 }
+
+/// Mean wall time of the parts of one DDPG update (see [`ddpg_update_phases`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UpdatePhases {
+    /// Rows per update.
+    pub batch: usize,
+    /// Threads of the update.
+    pub threads: usize,
+    /// Seconds of `Ddpg::compute_gradients`: the shards' forward and backward passes and the
+    /// sum of their gradients.
+    pub gradients_s: f64,
+    /// Seconds of `Ddpg::update`: the same gradients, their finiteness checks and the Adam
+    /// steps.
+    pub update_s: f64,
+    /// Seconds of `Ddpg::update_target` (the Polyak averaging, on the calling thread).
+    pub target_s: f64,
+}
+
+/// Times the parts of a DDPG update of the reference networks on `batch` rows with `threads`
+/// threads, interleaved call by call for at least `min_time`: the gradients alone, the whole
+/// update and the target update. `update_s − gradients_s` is the cost of the checks and the
+/// Adam steps. Must run inside a rayon pool of at least `threads` threads when `threads > 1`.
+pub fn ddpg_update_phases(batch: usize, threads: usize, min_time: Duration) -> UpdatePhases {
+    let mut config = DdpgConfig::reference(25, 3, 4, 50);
+    config.batch_capacity = batch;
+    config.threads = threads;
+    let mut ddpg = Ddpg::new(config).expect("reference config is valid");
+    let b = fetch_batch(batch, 1);
+    for _ in 0..3 {
+        ddpg.update(&b, false).expect("finite");
+    }
+    let (mut grads, mut update, mut target) = (0.0, 0.0, 0.0);
+    let start = Instant::now();
+    let mut n = 0u32;
+    while start.elapsed() < min_time || n < 5 {
+        let t = Instant::now();
+        ddpg.compute_gradients(&b, false).expect("finite");
+        grads += t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        ddpg.update(&b, false).expect("finite");
+        update += t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        ddpg.update_target();
+        target += t.elapsed().as_secs_f64();
+        n += 1;
+    }
+    let n = f64::from(n);
+    UpdatePhases {
+        batch,
+        threads,
+        gradients_s: grads / n,
+        update_s: update / n,
+        target_s: target / n,
+    }
+}
