@@ -1,7 +1,7 @@
 //! GFLOP/s of the matrix products of a DDPG update, per shape, for faer (the learner's
 //! product) and other single-threaded f32 GEMMs:
 //! `cargo run --release -p herd-learner --features gemm-candidates --example gemm_shapes -- [runs] [ms]`
-//! (add `gemm/x86-v4` to the features for the `gemm` crate's AVX-512 kernels).
+//! (`--features gemm-candidates-v4` builds the `gemm` crate with its AVX-512 kernels).
 //!
 //! Candidates: faer's `matmul` (sequential), the `gemm` crate directly, `matrixmultiply`, and
 //! OpenBLAS's `cblas_sgemm` through `cblas-sys` (the system `libopenblas`, set to one thread
@@ -11,12 +11,42 @@
 //! - `wgrad (N×k)ᵀ·N×n`: the weight gradient `dW = Xᵀ · dZ`.
 //!
 //! Every run measures every candidate on every shape for `ms` milliseconds, interleaved; the
-//! medians over the runs are printed. Nothing here is a test.
+//! medians over the runs are printed, with the heap allocations one call of each candidate
+//! makes through Rust's allocator (the learner's update must make none). Nothing here is a
+//! test.
+use std::alloc::{GlobalAlloc, Layout, System};
 use std::os::raw::c_int;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 use cblas_sys::{CBLAS_LAYOUT, CBLAS_TRANSPOSE, cblas_sgemm};
 use faer::{Accum, MatMut, MatRef, Par};
+
+/// The system allocator, counting allocations.
+struct Counting;
+
+static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+
+// SAFETY: forwards to the system allocator unchanged.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: the caller's layout, passed on.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: `ptr` came from `System.alloc` with this layout.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: as for `dealloc`.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
 
 #[link(name = "openblas")]
 unsafe extern "C" {
@@ -262,12 +292,17 @@ fn main() {
             r
         }
     };
+    let gemm = if cfg!(feature = "gemm-candidates-v4") {
+        "gemm-v4"
+    } else {
+        "gemm"
+    };
     println!(
-        "GFLOP/s, one thread, median of {runs} interleaved runs of {ms} ms per candidate and shape"
+        "GFLOP/s, one thread, median of {runs} interleaved runs of {ms} ms per candidate and shape (allocations per call)"
     );
     println!(
-        "{:28} {:>8} {:>8} {:>8} {:>8}",
-        "shape", "faer", "gemm", "mmul", "openblas"
+        "{:28} {:>11} {:>11} {:>11} {:>11}",
+        "shape", "faer", gemm, "mmul", "openblas"
     );
     for rows in rows_list {
         for s in shapes(rows) {
@@ -294,6 +329,15 @@ fn main() {
                     "{cand:?} disagrees with faer on {s:?} by {worst}"
                 );
             }
+            // Allocations of one call, after a warm-up call (lazily created buffers excluded).
+            let allocs: Vec<u64> = CANDIDATES
+                .iter()
+                .map(|&cand| {
+                    let before = ALLOCATIONS.load(Ordering::Relaxed);
+                    product(&s, cand, &a, &b, &mut c);
+                    ALLOCATIONS.load(Ordering::Relaxed) - before
+                })
+                .collect();
             let flop = 2.0 * (s.m * s.n * s.k) as f64;
             let mut rates = vec![Vec::new(); CANDIDATES.len()];
             for _ in 0..runs {
@@ -316,7 +360,8 @@ fn main() {
             };
             let cells: Vec<String> = rates
                 .into_iter()
-                .map(|r| format!("{:8.1}", median(r)))
+                .zip(&allocs)
+                .map(|(r, a)| format!("{:7.1} ({a})", median(r)))
                 .collect();
             println!("{what:28} {}", cells.join(" "));
         }
