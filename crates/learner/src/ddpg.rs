@@ -1204,7 +1204,7 @@ impl Shard {
 }
 
 fn all_finite(values: &[f32]) -> bool {
-    values.iter().all(|v| v.is_finite())
+    crate::kernels::all_finite(values)
 }
 
 /// Inputs of Zuo et al.'s supervised critic term.

@@ -1,4 +1,5 @@
-//! Element-wise kernels of the update (Adam, bias sums, activation masks), written so that
+//! Element-wise kernels of the update (Adam, bias sums, activation masks, the gradients'
+//! finiteness check), written so that
 //! the compiler vectorises them, and compiled three times on x86-64: for the baseline target,
 //! with AVX2 and with AVX-512F, picked at run time. Every version does the same IEEE
 //! operations in the same order (Rust never contracts `a * b + c` into a fused multiply-add),
@@ -6,19 +7,19 @@
 
 /// Dispatches `$body` to an AVX-512F or AVX2 copy of itself when the CPU has it.
 macro_rules! multiversion {
-    ($(#[$meta:meta])* pub fn $name:ident($($arg:ident: $ty:ty),* $(,)?) $body:block) => {
+    ($(#[$meta:meta])* pub fn $name:ident($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)? $body:block) => {
         $(#[$meta])*
-        pub fn $name($($arg: $ty),*) {
+        pub fn $name($($arg: $ty),*) $(-> $ret)? {
             #[inline(always)]
-            fn generic($($arg: $ty),*) $body
+            fn generic($($arg: $ty),*) $(-> $ret)? $body
             #[cfg(target_arch = "x86_64")]
             {
                 #[target_feature(enable = "avx512f")]
-                unsafe fn avx512($($arg: $ty),*) {
+                unsafe fn avx512($($arg: $ty),*) $(-> $ret)? {
                     generic($($arg),*)
                 }
                 #[target_feature(enable = "avx2")]
-                unsafe fn avx2($($arg: $ty),*) {
+                unsafe fn avx2($($arg: $ty),*) $(-> $ret)? {
                     generic($($arg),*)
                 }
                 if std::arch::is_x86_feature_detected!("avx512f") {
@@ -123,9 +124,42 @@ multiversion! {
     }
 }
 
+multiversion! {
+    /// Whether every value is finite (the update's gradient check). `v · 0` is `±0` for a
+    /// finite `v` and NaN for an infinite or NaN one, and a NaN stays in a sum of zeros, so
+    /// 16 lanes of such sums find any non-finite value without a branch per element.
+    pub fn all_finite(values: &[f32]) -> bool {
+        let mut lanes = [0.0f32; 16];
+        let chunks = values.chunks_exact(16);
+        let tail = chunks.remainder();
+        for chunk in chunks {
+            for (l, v) in lanes.iter_mut().zip(chunk) {
+                *l += v * 0.0;
+            }
+        }
+        lanes.iter().all(|l| *l == 0.0) && tail.iter().all(|v| v.is_finite())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn all_finite_finds_every_non_finite_value_wherever_it_is() {
+        for len in [0, 1, 15, 16, 17, 100] {
+            let finite: Vec<f32> = (0..len).map(|i| (i as f32 - 50.0) * 1e36).collect();
+            assert!(all_finite(&finite), "len {len}");
+            for at in 0..len {
+                for bad in [f32::INFINITY, f32::NEG_INFINITY, f32::NAN] {
+                    let mut v = finite.clone();
+                    v[at] = bad;
+                    assert!(!all_finite(&v), "len {len}, {bad} at {at}");
+                }
+            }
+        }
+        assert!(all_finite(&[f32::MAX; 33]) && all_finite(&[-f32::MAX; 33]));
+    }
 
     #[test]
     fn column_sums_match_a_plain_sum() {
