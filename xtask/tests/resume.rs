@@ -371,3 +371,65 @@ fn td3_resumes_bit_exactly_after_kills_and_old_state_files_are_refused() {
         std::fs::read(reference.join("config.toml")).unwrap()
     );
 }
+
+/// A run written before the config structs became the libraries' (herd-learner's and
+/// herd-buffers' settings read with their `serde` feature):
+/// `tests/data/run_before_library_settings/` holds the state, checkpoint, config and demo file
+/// of one epoch of its `drive.toml` (every `[her]` and `[demos.*]` table set) as that code
+/// wrote them, and in `expected/` what it wrote at the end of a fresh two-epoch run. Today's code loads the checkpoint and resumes the state to the same bits.
+#[test]
+fn a_run_written_by_the_previous_config_code_resumes_to_the_same_bits() {
+    let data = workspace().join("xtask/tests/data/run_before_library_settings");
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::create_dir(tmp.path().join("run")).unwrap();
+    for name in [
+        "state.herd",
+        "config.toml",
+        "progress.csv",
+        "latest.safetensors",
+    ] {
+        std::fs::copy(
+            data.join("run").join(name),
+            tmp.path().join("run").join(name),
+        )
+        .unwrap();
+    }
+    std::fs::copy(
+        data.join("drive_demos.mcap"),
+        tmp.path().join("drive_demos.mcap"),
+    )
+    .unwrap();
+    let old = herd_runner::checkpoint::load(&tmp.path().join("run/latest.safetensors")).unwrap();
+    let herd_runner::config::EnvConfig::Driving { max_steps } = old.config.env else {
+        panic!("{:?}", old.config.env)
+    };
+    assert_eq!(max_steps, 20);
+    let demos = old.config.demos.as_ref().unwrap();
+    assert_eq!(demos.supervised_critic.unwrap().runner.xi_episodes, 3);
+    assert_eq!(demos.integrated_replay.unwrap().library.demo, 0.3);
+    assert_eq!(old.config.her.relabel_only_if_object_moved, Some(0.01));
+
+    let out = Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .current_dir(tmp.path())
+        .args(["train", "--resume", "run", "--epochs", "2"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let resumed =
+        herd_runner::checkpoint::load(&tmp.path().join("run/latest.safetensors")).unwrap();
+    let expected =
+        herd_runner::checkpoint::load(&data.join("expected/latest.safetensors")).unwrap();
+    assert!(
+        resumed.tensors == expected.tensors,
+        "the resumed run's tensors differ"
+    );
+    assert_eq!(
+        csv_without_wall_time(&tmp.path().join("run")),
+        csv_without_wall_time(&data.join("expected"))
+    );
+}

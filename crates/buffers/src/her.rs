@@ -15,6 +15,8 @@ use crate::BufferError;
 /// * `Episode`: `achieved_goal[t']` with `t'` uniform in `1 ..= T`.
 /// * `None`: the goal is never replaced.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum GoalStrategy {
     /// A goal achieved later in the same episode (the baselines default).
     #[default]
@@ -40,7 +42,12 @@ impl GoalStrategy {
 }
 
 /// Hindsight relabelling options, applied when a batch is sampled.
+///
+/// With the `serde` feature a missing key takes its value from [`HerConfig::default`] and an
+/// unknown key is refused; `relabel_only_if_object_moved` is spelt `relabel_only_if_moved`.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct HerConfig {
     /// Goal source of relabelled rows. Default `Future` (docs/ddpg-her.md).
     pub strategy: GoalStrategy,
@@ -50,6 +57,7 @@ pub struct HerConfig {
     /// The student report's option (docs/experiments.md): relabel rows of an episode only if its achieved goal moved more than
     /// this distance (goal units, Euclidean) away from its initial value at some step of the
     /// episode. `None` (default): every episode is eligible.
+    #[cfg_attr(feature = "serde", serde(rename = "relabel_only_if_moved"))]
     pub relabel_only_if_object_moved: Option<f32>,
 }
 
@@ -155,5 +163,27 @@ mod tests {
             })
         ));
         HerConfig::default().validate().unwrap();
+    }
+
+    #[cfg(feature = "serde")]
+    #[test]
+    fn serde_fills_missing_keys_from_default_and_refuses_unknown_ones() {
+        let her: HerConfig = serde_json::from_str(r#"{"strategy": "final"}"#).unwrap();
+        assert_eq!(
+            her,
+            HerConfig {
+                strategy: GoalStrategy::Final,
+                ..HerConfig::default()
+            }
+        );
+        let moved: HerConfig = serde_json::from_str(r#"{"relabel_only_if_moved": 0.5}"#).unwrap();
+        assert_eq!(moved.relabel_only_if_object_moved, Some(0.5));
+        let err = serde_json::from_str::<HerConfig>(r#"{"replay_kk": 2}"#)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("replay_kk"), "{err}");
+        let back: HerConfig =
+            serde_json::from_str(&serde_json::to_string(&moved).unwrap()).unwrap();
+        assert_eq!(back, moved);
     }
 }

@@ -8,6 +8,8 @@ use crate::{BufferError, HerConfig, ReplayBuffer, RingState, TransitionRing};
 
 /// Capacities and threshold of an [`IntegratedReplay`].
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct IntegratedConfig {
     /// Capacity of `D_replay` (all self-generated episodes), in transitions. Default 1e6.
     pub replay_capacity: usize,
@@ -35,8 +37,11 @@ impl Default for IntegratedConfig {
 }
 
 /// Fractions of a mixed batch drawn from `D_replay`, `D_demo` and `D_good` (or `D_best`, see
-/// [`IntegratedReplay::good_source`]). Each in `[0, 1]`, summing to 1 (±1e-4).
+/// [`IntegratedReplay::good_source`]). Each in `[0, 1]`, summing to 1 (±1e-4). The default is
+/// Zuo et al.'s 0.7 / 0.2 / 0.1 (docs/zuo.md).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct MixProportions {
     /// Share of batch rows from `D_replay`, in `[0, 1]`.
     pub replay: f32,
@@ -45,6 +50,16 @@ pub struct MixProportions {
     /// Share of batch rows from `D_good` (from `D_best` until `D_good` holds more), in `[0, 1]`;
     /// the three sum to 1.
     pub good: f32,
+}
+
+impl Default for MixProportions {
+    fn default() -> Self {
+        MixProportions {
+            replay: 0.7,
+            demo: 0.2,
+            good: 0.1,
+        }
+    }
 }
 
 impl MixProportions {

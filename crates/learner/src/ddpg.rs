@@ -73,17 +73,28 @@ impl Default for Td3Options {
     }
 }
 
-/// Nair et al.'s behaviour-cloning loss on demo rows.
+/// Nair et al.'s behaviour-cloning loss on demo rows. The default is the paper's weights with
+/// the Q-filter on (docs/nair.md).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct BehaviourCloning {
     /// Weight of the RL actor loss [0.001].
     pub lambda1: f32,
     /// Weight of `L_BC = Σ ||π(s_i) − a_i||²` over demo rows [0.0078 ≈ 1/N_D].
     pub lambda2: f32,
-    /// Keep a demo row only where `Q(s_i, a_i) > Q(s_i, π(s_i))`.
+    /// Keep a demo row only where `Q(s_i, a_i) > Q(s_i, π(s_i))` [true].
     pub q_filter: bool,
+}
+
+impl Default for BehaviourCloning {
+    fn default() -> Self {
+        BehaviourCloning {
+            lambda1: 0.001,
+            lambda2: 0.0078,
+            q_filter: true,
+        }
+    }
 }
 
 /// Zuo et al.'s supervised critic loss on demo rows:
@@ -95,14 +106,24 @@ pub struct BehaviourCloning {
 /// the target with it, and `J_sup` diverged (1e6 within 4 epochs on the driving track).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct SupervisedCritic {
-    /// Distance (in action units) below which the actor agrees with the demonstrator.
+    /// Distance (in action units) below which the actor agrees with the demonstrator [0.1].
     pub epsilon: f32,
-    /// Margin `H` added when it does not.
+    /// Margin `H` added when it does not [0.5].
     pub margin: f32,
-    /// Weight `λ` of `J_sup` in the critic loss.
+    /// Weight `λ` of `J_sup` in the critic loss [1.0].
     pub lambda: f32,
+}
+
+impl Default for SupervisedCritic {
+    fn default() -> Self {
+        SupervisedCritic {
+            epsilon: 0.1,
+            margin: 0.5,
+            lambda: 1.0,
+        }
+    }
 }
 
 /// Settings of a DDPG learner.

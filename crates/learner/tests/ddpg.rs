@@ -546,6 +546,20 @@ fn settings_round_trip_through_serde() {
         }
     );
     assert!(serde_json::from_str::<Td3Options>(r#"{"policy_nois": 0.1}"#).is_err());
+    let bc: BehaviourCloning = serde_json::from_str(r#"{"q_filter": false}"#).unwrap();
+    assert_eq!(
+        bc,
+        BehaviourCloning {
+            q_filter: false,
+            ..BehaviourCloning::default()
+        }
+    );
+    let sc: SupervisedCritic = serde_json::from_str(r#"{"margin": 0.8}"#).unwrap();
+    assert_eq!(
+        (sc.epsilon, sc.margin),
+        (SupervisedCritic::default().epsilon, 0.8)
+    );
+    assert!(serde_json::from_str::<SupervisedCritic>(r#"{"xi_episodes": 5}"#).is_err());
     let loss: TdLoss = serde_json::from_str(r#""huber""#).unwrap();
     assert_eq!(loss, TdLoss::Huber);
     let dqn = DqnConfig {

@@ -1,9 +1,17 @@
 //! Experiment configuration: plain structs loaded from `configs/*.toml`, unknown keys
-//! rejected. Every field documents its unit and where its default comes from.
+//! rejected. Every field documents its unit and where its default comes from. The settings a
+//! library defines are that library's structs (herd-buffers' [`HerConfig`] and
+//! [`MixProportions`], herd-learner's [`BehaviourCloning`] and [`SupervisedCritic`], with
+//! their `serde` feature), so each default is written once, in the library; where the runner
+//! adds keys of its own to such a table, [`Extended`] reads both from it.
 
 use std::path::{Path, PathBuf};
 
-use serde::{Deserialize, Serialize};
+pub use herd_buffers::{GoalStrategy, HerConfig, MixProportions};
+pub use herd_learner::{BehaviourCloning, SupervisedCritic};
+use herd_learner::{DdpgConfig, NormSettings};
+use serde::de::{DeserializeOwned, Error as _};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 use crate::RunError;
 
@@ -17,7 +25,7 @@ pub struct TrainConfig {
     pub algo: AlgoConfig,
     /// Hindsight relabelling.
     #[serde(default)]
-    pub her: HerSettings,
+    pub her: HerConfig,
     /// Exploration noise.
     #[serde(default)]
     pub exploration: Exploration,
@@ -47,7 +55,7 @@ pub struct DemoSettings {
     pub demo_batch_size: Option<usize>,
     /// Behaviour-cloning loss on demo rows; absent = none.
     #[serde(default)]
-    pub behaviour_cloning: Option<BcSettings>,
+    pub behaviour_cloning: Option<BehaviourCloning>,
     /// Fraction of training episodes that start from a state of a demo with that demo's final
     /// achieved goal as the goal \[0\]; in [0, 1]. Needs demo seeds (MCAP files from `gen-demos`).
     #[serde(default)]
@@ -62,91 +70,130 @@ pub struct DemoSettings {
 }
 
 /// Zuo et al.'s integrated replay: each batch takes `replay`, `demo` and `good` fractions of
-/// its rows from the three buffers (`D_best`, the best transition of each episode, stands in
-/// for `D_good` until `D_good` holds more).
+/// its rows from the three buffers (herd-buffers' [`MixProportions`]; `D_best`, the best
+/// transition of each episode, stands in for `D_good` until `D_good` holds more), and the
+/// runner's [`GoodThreshold`].
+pub type IntegratedReplaySettings = Extended<MixProportions, GoodThreshold>;
+
+/// Which self-generated transitions go to `D_good` (a key of `[demos.integrated_replay]`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct IntegratedReplaySettings {
-    /// Fraction of rows from all self-generated transitions [0.7]; in [0, 1], and the three
-    /// fractions sum to 1.
-    #[serde(default = "default_mix_replay")]
-    pub replay: f32,
-    /// Fraction of rows from the demos [0.2]; in [0, 1].
-    #[serde(default = "default_mix_demo")]
-    pub demo: f32,
-    /// Fraction of rows from the good (or best) transitions [0.1]; in [0, 1].
-    #[serde(default = "default_mix_good")]
-    pub good: f32,
+#[serde(default, deny_unknown_fields)]
+pub struct GoodThreshold {
     /// A transition is good when its reward is above this (task units; −0.5 separates the
     /// sparse tasks' 0 from −1) [−0.5]; finite.
-    #[serde(default = "default_r_th")]
     pub reward_threshold: f32,
 }
 
-fn default_mix_replay() -> f32 {
-    0.7
-}
-fn default_mix_demo() -> f32 {
-    0.2
-}
-fn default_mix_good() -> f32 {
-    0.1
-}
-fn default_r_th() -> f32 {
-    -0.5
+impl Default for GoodThreshold {
+    fn default() -> Self {
+        GoodThreshold {
+            reward_threshold: -0.5,
+        }
+    }
 }
 
-/// Nair et al.'s actor loss weights.
+/// Zuo et al.'s supervised critic loss: herd-learner's [`SupervisedCritic`] and the runner's
+/// [`SupervisedSchedule`].
+pub type SupervisedCriticSettings = Extended<SupervisedCritic, SupervisedSchedule>;
+
+/// How long the supervised critic loss stays on (a key of `[demos.supervised_critic]`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct BcSettings {
-    /// Weight of the RL actor loss [0.001]; finite, in [0, 1e6].
-    #[serde(default = "default_lambda1")]
-    pub lambda1: f32,
-    /// Weight of the summed BC loss [0.0078 ≈ 1/128]; finite, in [0, 1e6].
-    #[serde(default = "default_lambda2")]
-    pub lambda2: f32,
-    /// Apply the Q-filter [true].
-    #[serde(default = "yes")]
-    pub q_filter: bool,
-}
-
-fn default_lambda1() -> f32 {
-    0.001
-}
-fn default_lambda2() -> f32 {
-    0.0078
-}
-
-/// Zuo et al.'s supervised critic loss.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SupervisedCriticSettings {
-    /// Agreement radius in action units [0.1]; finite, in [0, 1e6].
-    #[serde(default = "default_zuo_eps")]
-    pub epsilon: f32,
-    /// Margin added where the actor disagrees with the demonstrator [0.5]; finite, in [0, 1e6].
-    #[serde(default = "default_zuo_margin")]
-    pub margin: f32,
-    /// Weight λ [1.0]; finite, in [0, 1e6].
-    #[serde(default = "default_zuo_lambda")]
-    pub lambda: f32,
+#[serde(default, deny_unknown_fields)]
+pub struct SupervisedSchedule {
     /// Active during the first `xi_episodes` training episodes \[500\]; at most 1e9.
-    #[serde(default = "default_xi")]
     pub xi_episodes: u64,
 }
 
-fn default_zuo_eps() -> f32 {
-    0.1
+impl Default for SupervisedSchedule {
+    fn default() -> Self {
+        SupervisedSchedule { xi_episodes: 500 }
+    }
 }
-fn default_zuo_margin() -> f32 {
-    0.5
+
+/// A library's settings `L` and the runner's own keys `R`, read from and written to one TOML
+/// table. serde's `flatten` would let unknown keys through (it cannot be combined with
+/// `deny_unknown_fields`), so the table is split by hand: the keys `R` declares go to `R`,
+/// every other key to `L`, and both refuse what they do not know.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Extended<L, R> {
+    /// The library's settings.
+    pub library: L,
+    /// The runner's keys.
+    pub runner: R,
 }
-fn default_zuo_lambda() -> f32 {
-    1.0
+
+impl<L: Default, R: Default> Default for Extended<L, R> {
+    fn default() -> Self {
+        Extended {
+            library: L::default(),
+            runner: R::default(),
+        }
+    }
 }
-fn default_xi() -> u64 {
-    500
+
+impl<'de, L: DeserializeOwned, R: DeserializeOwned> Deserialize<'de> for Extended<L, R> {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let mut table = toml::Table::deserialize(deserializer)?;
+        let own = struct_fields::<R>();
+        let runner: toml::Table = own
+            .iter()
+            .filter_map(|key| table.remove(*key).map(|v| (key.to_string(), v)))
+            .collect();
+        let library = L::deserialize(table).map_err(|e| {
+            let message = e.to_string();
+            let message = message.trim_end();
+            if message.starts_with("unknown field") {
+                D::Error::custom(format!("{message}, or the runner's `{}`", own.join("`, `")))
+            } else {
+                D::Error::custom(message)
+            }
+        })?;
+        let runner =
+            R::deserialize(runner).map_err(|e| D::Error::custom(e.to_string().trim_end()))?;
+        Ok(Extended { library, runner })
+    }
+}
+
+impl<L: Serialize, R: Serialize> Serialize for Extended<L, R> {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::Error as _;
+        let mut table = toml::Table::try_from(&self.library).map_err(S::Error::custom)?;
+        table.extend(toml::Table::try_from(&self.runner).map_err(S::Error::custom)?);
+        table.serialize(serializer)
+    }
+}
+
+/// The field names the struct `T` deserialises (what serde's derive hands to
+/// `deserialize_struct`), read by a deserializer that only records them.
+fn struct_fields<T: DeserializeOwned>() -> &'static [&'static str] {
+    struct Probe(Option<&'static [&'static str]>);
+    impl<'de> Deserializer<'de> for &mut Probe {
+        type Error = serde::de::value::Error;
+        fn deserialize_any<V: serde::de::Visitor<'de>>(
+            self,
+            _: V,
+        ) -> Result<V::Value, Self::Error> {
+            Err(Self::Error::custom("not a struct"))
+        }
+        fn deserialize_struct<V: serde::de::Visitor<'de>>(
+            self,
+            _name: &'static str,
+            fields: &'static [&'static str],
+            _visitor: V,
+        ) -> Result<V::Value, Self::Error> {
+            self.0 = Some(fields);
+            Err(Self::Error::custom("fields recorded"))
+        }
+        serde::forward_to_deserialize_any! {
+            bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char str string bytes byte_buf
+            option unit unit_struct newtype_struct seq tuple tuple_struct map enum identifier
+            ignored_any
+        }
+    }
+    let mut probe = Probe(None);
+    // The probe always fails; what it recorded is the answer.
+    let _ = T::deserialize(&mut probe);
+    probe.0.unwrap_or(&[])
 }
 
 /// Which environment, with its parameters.
@@ -190,10 +237,10 @@ pub enum AlgoConfig {
         #[serde(default = "default_hidden")]
         hidden: Vec<usize>,
         /// Actor Adam learning rate [1e-3]; finite, in (0, 1].
-        #[serde(default = "default_lr")]
+        #[serde(default = "default_actor_lr")]
         actor_lr: f32,
         /// Critic Adam learning rate [1e-3]; finite, in (0, 1].
-        #[serde(default = "default_lr")]
+        #[serde(default = "default_critic_lr")]
         critic_lr: f32,
         /// Discount; default `1 − 1/T` with T the episode length (reference); in (0, 1).
         gamma: Option<f32>,
@@ -207,10 +254,10 @@ pub enum AlgoConfig {
         #[serde(default = "default_action_l2")]
         action_l2: f32,
         /// Clip the critic target to `[−1/(1−γ), 0]` [true] (reference, sparse rewards).
-        #[serde(default = "yes")]
+        #[serde(default = "default_clip_target")]
         clip_target: bool,
         /// Normalise inputs [true] (reference); false only clips at ±200.
-        #[serde(default = "yes")]
+        #[serde(default = "default_normalize")]
         normalize: bool,
         /// Use TD3's twin critics, target smoothing and delayed actor [false].
         #[serde(default)]
@@ -223,12 +270,12 @@ pub enum AlgoConfig {
         #[serde(default = "default_dqn_hidden")]
         hidden: Vec<usize>,
         /// Adam learning rate [1e-3]; finite, in (0, 1].
-        #[serde(default = "default_lr")]
+        #[serde(default = "default_dqn_lr")]
         lr: f32,
         /// Discount; default `1 − 1/T`; in (0, 1).
         gamma: Option<f32>,
         /// Target update factor per cycle [0.95]; in [0, 1].
-        #[serde(default = "default_polyak")]
+        #[serde(default = "default_dqn_polyak")]
         polyak: f32,
         /// Double DQN [true].
         #[serde(default = "yes")]
@@ -256,69 +303,43 @@ pub enum TargetUpdate {
     Update,
 }
 
+/// herd-learner's reference DDPG settings, the source of the `[algo] kind = "ddpg"` defaults
+/// (the dimensions and episode length given here do not reach any of them).
+fn reference_ddpg() -> DdpgConfig {
+    DdpgConfig::reference(1, 0, 1, 2)
+}
 fn default_hidden() -> Vec<usize> {
-    vec![256, 256, 256]
+    reference_ddpg().hidden
+}
+fn default_actor_lr() -> f32 {
+    reference_ddpg().actor_lr
+}
+fn default_critic_lr() -> f32 {
+    reference_ddpg().critic_lr
+}
+fn default_polyak() -> f32 {
+    reference_ddpg().polyak
+}
+fn default_action_l2() -> f32 {
+    reference_ddpg().action_l2
+}
+fn default_clip_target() -> bool {
+    reference_ddpg().target_clip.is_some()
+}
+fn default_normalize() -> bool {
+    NormSettings::default().enabled
 }
 fn default_dqn_hidden() -> Vec<usize> {
     vec![256]
 }
-fn default_lr() -> f32 {
+fn default_dqn_lr() -> f32 {
     1e-3
 }
-fn default_polyak() -> f32 {
+fn default_dqn_polyak() -> f32 {
     0.95
-}
-fn default_action_l2() -> f32 {
-    1.0
 }
 fn yes() -> bool {
     true
-}
-
-/// Hindsight relabelling.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct HerSettings {
-    /// `future` (reference), `final`, `episode` or `none`.
-    #[serde(default = "default_strategy")]
-    pub strategy: Strategy,
-    /// Relabelled goals per real goal: relabel probability `1 − 1/(1 + k)` \[4\]; in [0, 1000].
-    #[serde(default = "default_replay_k")]
-    pub replay_k: f32,
-    /// Relabel only episodes whose achieved goal moved more than this (m); the student report's option (docs/experiments.md); finite, >= 0.
-    #[serde(default)]
-    pub relabel_only_if_moved: Option<f32>,
-}
-
-impl Default for HerSettings {
-    fn default() -> Self {
-        HerSettings {
-            strategy: default_strategy(),
-            replay_k: default_replay_k(),
-            relabel_only_if_moved: None,
-        }
-    }
-}
-
-fn default_strategy() -> Strategy {
-    Strategy::Future
-}
-fn default_replay_k() -> f32 {
-    4.0
-}
-
-/// HER goal strategy names of the config.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Strategy {
-    /// A goal achieved later in the same episode.
-    Future,
-    /// The goal achieved at the episode's end.
-    Final,
-    /// A goal achieved anywhere in the same episode.
-    Episode,
-    /// No relabelling.
-    None,
 }
 
 /// Exploration during training rollouts (evaluation is always noise-free).
@@ -658,7 +679,7 @@ impl TrainConfig {
 
         // [her]
         real("her.replay_k", self.her.replay_k, 0.0, MAX_REPLAY_K, false)?;
-        if let Some(moved) = self.her.relabel_only_if_moved {
+        if let Some(moved) = self.her.relabel_only_if_object_moved {
             real("her.relabel_only_if_moved", moved, 0.0, f32::MAX, false)?;
         }
 
@@ -730,32 +751,36 @@ impl TrainConfig {
             if let Some(sc) = &d.supervised_critic {
                 real(
                     "demos.supervised_critic.epsilon",
-                    sc.epsilon,
+                    sc.library.epsilon,
                     0.0,
                     MAX_WEIGHT,
                     false,
                 )?;
                 real(
                     "demos.supervised_critic.margin",
-                    sc.margin,
+                    sc.library.margin,
                     0.0,
                     MAX_WEIGHT,
                     false,
                 )?;
                 real(
                     "demos.supervised_critic.lambda",
-                    sc.lambda,
+                    sc.library.lambda,
                     0.0,
                     MAX_WEIGHT,
                     false,
                 )?;
                 at_most(
                     "demos.supervised_critic.xi_episodes",
-                    sc.xi_episodes,
+                    sc.runner.xi_episodes,
                     MAX_STEPS,
                 )?;
             }
-            if let Some(mix) = &d.integrated_replay {
+            if let Some(Extended {
+                library: mix,
+                runner: good,
+            }) = &d.integrated_replay
+            {
                 real(
                     "demos.integrated_replay.replay",
                     mix.replay,
@@ -775,7 +800,7 @@ impl TrainConfig {
                 }
                 real(
                     "demos.integrated_replay.reward_threshold",
-                    mix.reward_threshold,
+                    good.reward_threshold,
                     f32::MIN,
                     f32::MAX,
                     false,
@@ -1245,6 +1270,64 @@ mod tests {
         let err = TrainConfig::load(&bad_base).unwrap_err().to_string();
         assert!(
             err.contains("bad_base.toml") && err.contains("`base`"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn library_tables_with_runner_keys_refuse_unknown_keys_naming_them() {
+        let arm = "[env]\nkind = \"arm\"\ntask = \"push\"\n[algo]\nkind = \"ddpg\"\n[demos]\nfile = \"d.mcap\"\n";
+        let text = format!(
+            "{arm}[demos.supervised_critic]\nmargin = 0.7\nxi_episodes = 9\n\
+             [demos.integrated_replay]\nreward_threshold = -0.2\n[her]\nstrategy = \"final\"\n"
+        );
+        let c = TrainConfig::from_toml(&text, Path::new("x.toml")).unwrap();
+        let d = c.demos.as_ref().unwrap();
+        let sc = d.supervised_critic.unwrap();
+        assert_eq!(sc.library.margin, 0.7);
+        assert_eq!(sc.library.epsilon, SupervisedCritic::default().epsilon);
+        assert_eq!(sc.runner.xi_episodes, 9);
+        let mix = d.integrated_replay.unwrap();
+        assert_eq!(mix.library, MixProportions::default());
+        assert_eq!(mix.runner.reward_threshold, -0.2);
+        assert_eq!(c.her.strategy, GoalStrategy::Final);
+        assert_eq!(
+            TrainConfig::from_toml(&c.to_toml(), Path::new("y.toml")).unwrap(),
+            c
+        );
+        for (table, key) in [
+            ("demos.supervised_critic", "marginn"),
+            ("demos.integrated_replay", "goood"),
+            ("demos.behaviour_cloning", "lambda3"),
+            ("her", "replay_kk"),
+        ] {
+            let text = format!("{arm}[{table}]\n{key} = 1\n");
+            let err = TrainConfig::from_toml(&text, Path::new("configs/typo.toml"))
+                .unwrap_err()
+                .to_string();
+            assert!(
+                err.contains("configs/typo.toml")
+                    && err.contains(&format!("unknown field `{key}`")),
+                "{err}"
+            );
+        }
+        // The runner's key of a table is named among the keys it expects.
+        let err = TrainConfig::from_toml(
+            &format!("{arm}[demos.supervised_critic]\nxi = 1\n"),
+            Path::new("t.toml"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(err.contains("`xi_episodes`"), "{err}");
+        // A runner key of the wrong type is named too.
+        let err = TrainConfig::from_toml(
+            &format!("{arm}[demos.supervised_critic]\nxi_episodes = \"many\"\n"),
+            Path::new("t.toml"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            err.contains("t.toml") && err.contains("xi_episodes"),
             "{err}"
         );
     }

@@ -7,7 +7,6 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
-use herd_buffers::{GoalStrategy, HerConfig};
 use herd_core::Env;
 use serde::Serialize;
 
@@ -15,7 +14,7 @@ use crate::RunError;
 use crate::agent::Explorer;
 use crate::checkpoint::{self, FileWriter};
 use crate::collective::{Collective, SingleProcess};
-use crate::config::{Strategy, TrainConfig};
+use crate::config::TrainConfig;
 use crate::envs::{RunEnv, WORKER_SEED_STRIDE};
 use crate::rollout::Rollouts;
 use crate::trainer::Trainer;
@@ -97,19 +96,6 @@ pub struct TrainSummary {
     pub wall_s: f64,
     /// The run directory written.
     pub run_dir: PathBuf,
-}
-
-pub(crate) fn her_config(config: &TrainConfig) -> HerConfig {
-    HerConfig {
-        strategy: match config.her.strategy {
-            Strategy::Future => GoalStrategy::Future,
-            Strategy::Final => GoalStrategy::Final,
-            Strategy::Episode => GoalStrategy::Episode,
-            Strategy::None => GoalStrategy::None,
-        },
-        replay_k: config.her.replay_k,
-        relabel_only_if_object_moved: config.her.relabel_only_if_moved,
-    }
 }
 
 /// Builds `n` environments with the reference worker seeds `base + stride · rank`.

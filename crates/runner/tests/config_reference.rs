@@ -1,6 +1,7 @@
 //! `docs/config.md`, the reference of every config key, is generated from the config structs
 //! and kept current by this test: keys, Rust types and doc comments are read from the struct
-//! definitions (`crates/runner/src/config.rs`, `crates/sim/src/config.rs`), defaults from
+//! definitions (`crates/runner/src/config.rs`, `crates/sim/src/config.rs` and the settings of
+//! herd-learner and herd-buffers the runner reads with their `serde` feature), defaults from
 //! serialising parsed minimal configs, so a new field, a changed default or an edited doc
 //! comment makes the test fail until the file is regenerated with
 //! `HERD_BLESS=1 cargo test -p herd-runner --test config_reference`.
@@ -13,9 +14,12 @@ use herd_runner::config::TrainConfig;
 const RUNNER_SOURCE: &str = include_str!("../src/config.rs");
 const SIM_SOURCE: &str = include_str!("../../sim/src/config.rs");
 const TASK_SOURCE: &str = include_str!("../../sim/src/task.rs");
+const DDPG_SOURCE: &str = include_str!("../../learner/src/ddpg.rs");
+const HER_SOURCE: &str = include_str!("../../buffers/src/her.rs");
+const INTEGRATED_SOURCE: &str = include_str!("../../buffers/src/integrated.rs");
 
 /// One field of a struct or enum variant as written in the source.
-#[derive(Debug)]
+#[derive(Debug, Clone)]
 struct Field {
     name: String,
     ty: String,
@@ -63,18 +67,23 @@ fn body<'a>(source: &'a str, header: &str) -> Vec<&'a str> {
 }
 
 /// The fields of a struct body, each with its doc comment (a field without one shares the
-/// previous field's, as `contact_frequency` / `contact_damping_ratio` do).
+/// previous field's, as `contact_frequency` / `contact_damping_ratio` do) and under the name
+/// a `serde(rename = "…")` gives it.
 /// `container_default`: the type has `#[serde(default)]`, so every field has a default.
 fn fields(lines: &[&str], container_default: bool) -> Vec<Field> {
     let mut out: Vec<Field> = Vec::new();
     let mut doc: Vec<String> = Vec::new();
     let mut has_default = false;
+    let mut rename: Option<String> = None;
     for line in lines {
         let t = line.trim();
         if let Some(d) = t.strip_prefix("///") {
             doc.push(d.trim().to_string());
         } else if t.starts_with("#[") {
             has_default |= t.contains("default");
+            if let Some((_, rest)) = t.split_once("rename = \"") {
+                rename = rest.split_once('"').map(|(name, _)| name.to_string());
+            }
         } else if t.starts_with("//") || t.is_empty() {
             continue;
         } else if let Some((name, ty)) = t.trim_start_matches("pub ").split_once(": ") {
@@ -85,7 +94,7 @@ fn fields(lines: &[&str], container_default: bool) -> Vec<Field> {
             };
             let ty = ty.trim_end_matches(',').to_string();
             out.push(Field {
-                name: name.to_string(),
+                name: rename.take().unwrap_or_else(|| name.to_string()),
                 required: !(container_default || has_default || ty.starts_with("Option<")),
                 ty,
                 doc: text,
@@ -215,9 +224,10 @@ fn render() -> String {
         enums.insert(name, variants(SIM_SOURCE, name));
     }
     enums.insert("Task", variants(TASK_SOURCE, "Task"));
-    for name in ["TargetUpdate", "Strategy", "NoiseKind"] {
+    for name in ["TargetUpdate", "NoiseKind"] {
         enums.insert(name, variants(RUNNER_SOURCE, name));
     }
+    enums.insert("GoalStrategy", variants(HER_SOURCE, "GoalStrategy"));
     let arm = "[env]\nkind = \"arm\"\n[algo]\nkind = \"ddpg\"\n[demos]\nfile = \"d.mcap\"\n\
                [demos.behaviour_cloning]\n[demos.supervised_critic]\n[demos.integrated_replay]\n";
     let dqn = "[env]\nkind = \"bit_flip\"\nn = 8\n[algo]\nkind = \"dqn\"\n";
@@ -230,6 +240,9 @@ fn render() -> String {
         )
     };
     let variant = |name: &str| fields(&body(RUNNER_SOURCE, &format!("    {name} {{")), false);
+    // A struct with `#[serde(default)]` (the libraries' settings, the runner's own keys of them).
+    let library =
+        |source: &str, name: &str| fields(&body(source, &format!("pub struct {name} {{")), true);
     let sections = vec![
         Section {
             heading: "`[env]` with `kind = \"pendulum\"`",
@@ -301,8 +314,9 @@ fn render() -> String {
         },
         Section {
             heading: "`[her]`",
-            intro: "Hindsight relabelling (docs/ddpg-her.md).",
-            fields: runner("HerSettings"),
+            intro: "Hindsight relabelling (docs/ddpg-her.md): herd-buffers' `HerConfig`. \
+                    `replay_k` is finite, in [0, 1000]; `relabel_only_if_moved` finite, >= 0.",
+            fields: library(HER_SOURCE, "HerConfig"),
             defaults: Some(defaults_of(arm, &["her"])),
         },
         Section {
@@ -326,20 +340,33 @@ fn render() -> String {
         },
         Section {
             heading: "`[demos.behaviour_cloning]`",
-            intro: "Nair et al.'s actor loss (absent = no behaviour cloning).",
-            fields: runner("BcSettings"),
+            intro: "Nair et al.'s actor loss (absent = no behaviour cloning): herd-learner's \
+                    `BehaviourCloning`. `lambda1` and `lambda2` are finite, in [0, 1e6].",
+            fields: library(DDPG_SOURCE, "BehaviourCloning"),
             defaults: Some(defaults_of(arm, &["demos", "behaviour_cloning"])),
         },
         Section {
             heading: "`[demos.supervised_critic]`",
-            intro: "Zuo et al.'s supervised critic loss (absent = none).",
-            fields: runner("SupervisedCriticSettings"),
+            intro: "Zuo et al.'s supervised critic loss (absent = none): herd-learner's \
+                    `SupervisedCritic` and the runner's `xi_episodes`. `epsilon`, `margin` and \
+                    `lambda` are finite, in [0, 1e6].",
+            fields: [
+                library(DDPG_SOURCE, "SupervisedCritic"),
+                library(RUNNER_SOURCE, "SupervisedSchedule"),
+            ]
+            .concat(),
             defaults: Some(defaults_of(arm, &["demos", "supervised_critic"])),
         },
         Section {
             heading: "`[demos.integrated_replay]`",
-            intro: "Zuo et al.'s integrated replay (absent = none).",
-            fields: runner("IntegratedReplaySettings"),
+            intro: "Zuo et al.'s integrated replay (absent = none): herd-buffers' \
+                    `MixProportions` and the runner's `reward_threshold`. The three fractions \
+                    are finite, in [0, 1], and sum to 1.",
+            fields: [
+                library(INTEGRATED_SOURCE, "MixProportions"),
+                library(RUNNER_SOURCE, "GoodThreshold"),
+            ]
+            .concat(),
             defaults: Some(defaults_of(arm, &["demos", "integrated_replay"])),
         },
     ];
@@ -349,7 +376,7 @@ fn render() -> String {
         ("GainsConfig", "`[env.gains]`"),
         ("ObjectsConfig", "`[env.objects]`"),
         ("ControlConfig", "`[env.control]`"),
-        ("BcSettings", "`[demos.behaviour_cloning]`"),
+        ("BehaviourCloning", "`[demos.behaviour_cloning]`"),
         ("SupervisedCriticSettings", "`[demos.supervised_critic]`"),
         ("IntegratedReplaySettings", "`[demos.integrated_replay]`"),
     ]

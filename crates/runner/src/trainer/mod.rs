@@ -20,11 +20,11 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use herd_buffers::{
-    BatchSource, HerConfig, IntegratedConfig, IntegratedReplay, MixProportions, ReplayBuffer,
+    BatchSource, HerConfig, IntegratedConfig, IntegratedReplay, ReplayBuffer,
     relabelled_transitions,
 };
 use herd_core::{Batch, Env, Episode, GoalReward};
-use herd_learner::{BehaviourCloning, Normalizer, SupervisedCritic};
+use herd_learner::Normalizer;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -38,7 +38,7 @@ use crate::demos::Demos;
 use crate::envs::TEST_SEED_OFFSET;
 use crate::log::EpochRow;
 use crate::rollout::{Acting, Rollouts, Start};
-use crate::train::{RunOptions, TrainSummary, build_rollouts, her_config};
+use crate::train::{RunOptions, TrainSummary, build_rollouts};
 
 pub use state::{STATE_VERSION, pending_state_path, state_path};
 pub use stats::{EpisodeSums, EpochSums, TestOutcome, UpdateMeans};
@@ -114,7 +114,7 @@ impl Trainer {
         )?;
         let spec = rollouts.spec().clone();
         let reward = rollouts.envs_mut()[0].goal_reward();
-        let her = her_config(config);
+        let her = config.her;
         let mut agent = Agent::new(&config.algo, &spec, t.batch_size, t.threads, seed)?;
         if let Some(init) = &options.init_from {
             let ckpt = checkpoint::load(init)?;
@@ -132,16 +132,8 @@ impl Trainer {
             Some(settings) => {
                 let demos = Demos::load(settings, &config.env, &spec)?;
                 agent.configure_demos(
-                    settings.behaviour_cloning.map(|b| BehaviourCloning {
-                        lambda1: b.lambda1,
-                        lambda2: b.lambda2,
-                        q_filter: b.q_filter,
-                    }),
-                    settings.supervised_critic.map(|z| SupervisedCritic {
-                        epsilon: z.epsilon,
-                        margin: z.margin,
-                        lambda: z.lambda,
-                    }),
+                    settings.behaviour_cloning,
+                    settings.supervised_critic.map(|z| z.library),
                 )?;
                 // The reference feeds demo data to the normaliser too.
                 feed_normalizers(
@@ -497,7 +489,7 @@ impl Trainer {
             .demos
             .as_ref()
             .and_then(|(s, _)| s.supervised_critic)
-            .is_some_and(|z| self.counters.episodes < z.xi_episodes);
+            .is_some_and(|z| self.counters.episodes < z.runner.xi_episodes);
         for _ in 0..n_batches {
             self.source.sample_into(
                 &mut self.rng,
@@ -713,15 +705,15 @@ fn batch_source(
         field: "demos.integrated_replay",
         source,
     };
-    let mix =
-        MixProportions::new(integrated.replay, integrated.demo, integrated.good).map_err(bad)?;
+    let mix = integrated.library;
+    mix.validate().map_err(bad)?;
     let demo_transitions: usize = d.episodes.iter().map(Episode::len).sum();
     let sizes = IntegratedConfig {
         replay_capacity: t.buffer_size,
         demo_capacity: demo_transitions.max(1),
         good_capacity: (t.buffer_size / 10).max(1),
         best_capacity: (t.buffer_size / 10).max(1),
-        reward_threshold: integrated.reward_threshold,
+        reward_threshold: integrated.runner.reward_threshold,
     };
     let mut replay = IntegratedReplay::new(
         sizes,
