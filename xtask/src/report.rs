@@ -11,14 +11,18 @@ pub struct PlotArgs {
     /// Groups: `runs/pick_place_demos runs/pick_place` or `demos=runs/a/s1,runs/a/s2`.
     #[arg(required = true)]
     groups: Vec<String>,
-    /// Column to plot \[test_success\].
+    /// Column to plot.
     #[arg(long, default_value = "test_success")]
     metric: String,
-    /// Column on the x axis \[epoch\].
+    /// Column on the x axis.
     #[arg(long, default_value = "epoch")]
     x: String,
+    /// Output PNG; an existing file is replaced only with `--overwrite`.
     #[arg(long, default_value = "runs/overlay.png")]
     out: PathBuf,
+    /// Replace `--out` if it exists (never a directory or a device node).
+    #[arg(long)]
+    overwrite: bool,
 }
 
 /// Arguments of `cargo xtask table`.
@@ -45,6 +49,7 @@ fn load_groups(specs: &[String]) -> Result<Vec<herd_runner::summary::RunGroup>> 
 
 /// Runs `cargo xtask plot`.
 pub fn plot(args: PlotArgs) -> Result<()> {
+    crate::output::check_target(&args.out, "--out", args.overwrite, &[])?;
     let parsed = load_groups(&args.groups)?
         .into_iter()
         .map(|g| (g.label, g.runs))

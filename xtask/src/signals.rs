@@ -1,6 +1,7 @@
 //! Ctrl-C and SIGTERM: the first raises the stop flag the trainer checks after every cycle;
-//! a second exits at once with status 130, removing the temporary files of the run directory
-//! being written (its last complete files and state stay, they are written atomically).
+//! a second exits at once with status 130, removing this process's temporary files in the run
+//! directory being written (its last complete files and state stay, they are written
+//! atomically).
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -25,7 +26,7 @@ fn remove_temporary_files() {
     };
     if let Ok(entries) = std::fs::read_dir(dir) {
         for entry in entries.flatten() {
-            if entry.file_name().to_string_lossy().ends_with(".tmp") {
+            if herd_record::temp::is_own_temporary(&entry.file_name().to_string_lossy()) {
                 let _ = std::fs::remove_file(entry.path());
             }
         }

@@ -22,7 +22,7 @@ pub struct TrainArgs {
     /// Seed (overrides `training.seed`).
     #[arg(long)]
     seed: Option<u64>,
-    /// Run directory \[`runs/<config>-s<seed>`\]. One that holds a run needs --resume or
+    /// Run directory (default `runs/<config>-s<seed>`). One that holds a run needs --resume or
     /// --overwrite.
     #[arg(long)]
     run_dir: Option<PathBuf>,

@@ -251,7 +251,22 @@ fn train_plot_and_table_survive_a_closed_or_full_stdout() {
     assert_no_panic(&output);
     assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
     assert!(png.exists());
-    assert_full_stdout_error(&with_stdout(&plot, dev_full()));
+    // The figure it wrote is not replaced without --overwrite, nor any other file.
+    let refused = xtask(&plot);
+    assert!(!refused.status.success());
+    assert!(
+        stderr(&refused).contains(&format!("--out {}", png.display()))
+            && stderr(&refused).contains("pass --overwrite"),
+        "{}",
+        stderr(&refused)
+    );
+    let precious = dir.path().join("precious.txt");
+    std::fs::write(&precious, "keep me").unwrap();
+    let refused = xtask(&["plot", run, "--out", precious.to_str().unwrap()]);
+    assert!(!refused.status.success(), "{}", stderr(&refused));
+    assert_eq!(std::fs::read_to_string(&precious).unwrap(), "keep me");
+    let replot = ["plot", run, "--out", png.to_str().unwrap(), "--overwrite"];
+    assert_full_stdout_error(&with_stdout(&replot, dev_full()));
     let table = ["table", run, "--epochs", "1,2"];
     let output = with_stdout(&table, closed_pipe());
     assert_no_panic(&output);

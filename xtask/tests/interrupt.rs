@@ -112,7 +112,9 @@ fn a_second_ctrl_c_exits_at_once_and_the_last_complete_state_resumes() {
     wait_for(&mut stderr, "herd-test: paused at state.write", &mut seen);
     let complete = std::fs::read(stopped.join("state.herd")).unwrap();
     assert!(
-        stopped.join("state.herd.tmp").exists(),
+        files(&stopped)
+            .iter()
+            .any(|n| n.starts_with(".state.herd.herd-tmp-")),
         "{:?}",
         files(&stopped)
     );
@@ -136,7 +138,7 @@ fn a_second_ctrl_c_exits_at_once_and_the_last_complete_state_resumes() {
 
     // The unfinished write's temporary file is gone, the last complete state is intact.
     assert!(
-        files(&stopped).iter().all(|n| !n.ends_with(".tmp")),
+        files(&stopped).iter().all(|n| !n.contains(".herd-tmp-")),
         "{:?}",
         files(&stopped)
     );

@@ -552,7 +552,7 @@ fn a_rank_that_dies_or_fails_ends_the_job_naming_it_and_the_run_resumes() {
     assert!(ok, "resuming after a dead rank failed:\n{stderr}");
     assert_same_run(&reference, &died);
 
-    // Rank 1 cannot write its state (its pending file's temporary name is a directory):
+    // Rank 1 cannot write its state (its pending file's name is a directory):
     // both ranks stop, rank 0 naming worker 1 and the cause; epoch 0's files stay loadable.
     let failed = tmp.path().join("failed");
     let (child, line, stderr) = start_until_paused(
@@ -563,7 +563,7 @@ fn a_rank_that_dies_or_fails_ends_the_job_naming_it_and_the_run_resumes() {
         ],
         "epoch.files",
     );
-    let obstacle = failed.join("state.rank1.next.herd.tmp");
+    let obstacle = failed.join("state.rank1.next.herd");
     std::fs::create_dir(&obstacle).unwrap();
     // Rank 1 goes on when asked to stop (Ctrl-C), and then fails its state write.
     let (_, pid) = rank_and_pid(&line);

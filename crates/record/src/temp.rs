@@ -10,9 +10,24 @@
 
 use std::path::{Path, PathBuf};
 
-/// The part of the temporary name before the random letters: `.NAME.herd-tmp-PID-`.
-pub(crate) fn prefix(file_name: &str) -> String {
+/// The part of this process's temporary name for a target named `file_name` before the
+/// random letters: `.NAME.herd-tmp-PID-` (a `tempfile::Builder` prefix).
+pub fn prefix(file_name: &str) -> String {
     format!(".{file_name}.herd-tmp-{}-", std::process::id())
+}
+
+/// The target's file name `NAME` when `candidate` is a temporary name
+/// (`.NAME.herd-tmp-PID-RAND`) of any process, else `None`.
+pub fn temporary_target(candidate: &str) -> Option<&str> {
+    let (target, _) = candidate.strip_prefix('.')?.rsplit_once(".herd-tmp-")?;
+    writer_pid(candidate, target).map(|_| target)
+}
+
+/// Whether `candidate` is a temporary name of this process (for any target).
+pub fn is_own_temporary(candidate: &str) -> bool {
+    temporary_target(candidate)
+        .and_then(|target| writer_pid(candidate, target))
+        .is_some_and(|pid| pid == std::process::id())
 }
 
 /// The process id in a temporary name of `file_name` (`.NAME.herd-tmp-PID-RAND`), if the
@@ -139,6 +154,14 @@ mod tests {
             writer_pid(&format!("{own}xyz"), "d.mcap"),
             Some(std::process::id())
         );
+        assert_eq!(
+            temporary_target(".state.herd.herd-tmp-42-aB3"),
+            Some("state.herd")
+        );
+        assert_eq!(temporary_target(".state.herd.herd-tmp-42-"), None);
+        assert_eq!(temporary_target("state.herd.tmp"), None);
+        assert!(is_own_temporary(&format!("{own}xyz")));
+        assert!(!is_own_temporary(".d.mcap.herd-tmp-42-aB3x9Z") || std::process::id() == 42);
     }
 
     #[test]

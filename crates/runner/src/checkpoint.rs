@@ -97,41 +97,56 @@ impl FileWriter {
     }
 }
 
-/// The temporary name of an atomic write of `path` (`latest.safetensors.tmp`).
-pub fn temporary_path(path: &Path) -> PathBuf {
-    let mut name = path.file_name().unwrap_or_default().to_os_string();
-    name.push(".tmp");
-    path.with_file_name(name)
-}
-
 /// Writes `path` atomically: a temporary file beside it, then a rename.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), RunError> {
     write_atomic_with(path, bytes, &FileWriter::default(), &|| {})
 }
 
 /// [`write_atomic`] through `writer`, calling `before_rename` between the complete temporary
-/// file and the rename. On a failure the temporary file is removed and `path` is left as it
-/// was; the error names `path`.
+/// file and the rename. The temporary file has a name of its own, `.NAME.herd-tmp-PID-RAND`
+/// (herd-record's `temp`, as recordings have), so two writers never share one, and the
+/// temporary files a killed writer of `path` left are removed first. On a failure the
+/// temporary file is removed and `path` is left as it was; the error names `path`.
 pub fn write_atomic_with(
     path: &Path,
     bytes: &[u8],
     writer: &FileWriter,
     before_rename: &dyn Fn(),
 ) -> Result<(), RunError> {
-    let io = |e: std::io::Error| RunError::Io {
+    let io = |action: &'static str, source: std::io::Error| RunError::Io {
         path: path.to_path_buf(),
-        message: e.to_string(),
+        action,
+        source,
     };
-    let tmp = temporary_path(path);
-    if let Err(e) = writer.write(&tmp, bytes) {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(io(e));
-    }
+    let file_name = path
+        .file_name()
+        .ok_or_else(|| io("writing", std::io::ErrorKind::InvalidInput.into()))?
+        .to_string_lossy()
+        .into_owned();
+    let dir = match path.parent() {
+        Some(parent) if !parent.as_os_str().is_empty() => parent,
+        _ => Path::new("."),
+    };
+    herd_record::temp::remove_stale(path);
+    let prefix = herd_record::temp::prefix(&file_name);
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(&prefix);
+    // The finished file gets the permissions of any new file (0o666 less the umask).
+    #[cfg(unix)]
+    builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
+    // Removed when dropped, i.e. on every failure below.
+    let tmp = builder
+        .tempfile_in(dir)
+        .map_err(|e| io("creating its temporary file", e))?
+        .into_temp_path();
+    writer
+        .write(&tmp, bytes)
+        .map_err(|e| io("writing its temporary file", e))?;
     before_rename();
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        io(e)
-    })
+    std::fs::rename(&tmp, path).map_err(|e| io("renaming its temporary file onto it", e))?;
+    // The temporary path now names `path`'s file: nothing is left to remove.
+    let _ = tmp.keep();
+    Ok(())
 }
 
 /// Serialises tensors and metadata (deterministic bytes: sorted names, one metadata key).
@@ -259,9 +274,10 @@ pub fn load(path: &Path) -> Result<Checkpoint, RunError> {
         file: path.to_path_buf(),
         message,
     };
-    let bytes = std::fs::read(path).map_err(|e| RunError::Io {
+    let bytes = std::fs::read(path).map_err(|source| RunError::Io {
         path: path.to_path_buf(),
-        message: e.to_string(),
+        action: "reading",
+        source,
     })?;
     let (_, header) = safetensors::SafeTensors::read_metadata(&bytes)
         .map_err(|e| err(format!("not a safetensors file: {e}")))?;
@@ -372,4 +388,72 @@ pub fn load(path: &Path) -> Result<Checkpoint, RunError> {
         config,
         tensors,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn names(dir: &Path) -> Vec<String> {
+        let mut names: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        names
+    }
+
+    #[test]
+    fn atomic_writes_use_their_own_temporary_name_and_remove_stale_ones() {
+        let dir = tempfile::tempdir().unwrap();
+        let target = dir.path().join("latest.safetensors");
+        // A temporary file of a writer that was killed (its process has exited), and one of
+        // another target.
+        let mut child = std::process::Command::new("true").spawn().unwrap();
+        let dead = child.id();
+        child.wait().unwrap();
+        let stale = dir
+            .path()
+            .join(format!(".latest.safetensors.herd-tmp-{dead}-abc123"));
+        let other = dir
+            .path()
+            .join(format!(".best.safetensors.herd-tmp-{dead}-abc123"));
+        std::fs::write(&stale, b"half").unwrap();
+        std::fs::write(&other, b"half").unwrap();
+
+        // The temporary file the write goes through is named for this process.
+        let seen = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+        let record = seen.clone();
+        let writer = FileWriter::custom(std::sync::Arc::new(move |path: &Path, bytes: &[u8]| {
+            record.lock().unwrap().push(path.to_path_buf());
+            std::fs::write(path, bytes)
+        }));
+        write_atomic_with(&target, b"one", &writer, &|| {}).unwrap();
+        write_atomic_with(&target, b"two", &writer, &|| {}).unwrap();
+        assert_eq!(std::fs::read(&target).unwrap(), b"two");
+        let seen = seen.lock().unwrap();
+        assert_eq!(seen.len(), 2);
+        assert_ne!(seen[0], seen[1], "two writes shared a temporary name");
+        let own = herd_record::temp::prefix("latest.safetensors");
+        for path in seen.iter() {
+            let name = path.file_name().unwrap().to_string_lossy().into_owned();
+            assert!(name.starts_with(&own), "{name}");
+        }
+        // The stale file of the target is gone, the other target's stays, nothing else left.
+        let other_name = other.file_name().unwrap().to_string_lossy().into_owned();
+        assert_eq!(
+            names(dir.path()),
+            vec![other_name, "latest.safetensors".to_string()]
+        );
+
+        // A failed write leaves the target as it was and no temporary file.
+        let failing = FileWriter::custom(std::sync::Arc::new(|_: &Path, _: &[u8]| {
+            Err(std::io::Error::other("no space left on device"))
+        }));
+        let err = write_atomic_with(&target, b"three", &failing, &|| {}).unwrap_err();
+        assert!(matches!(&err, RunError::Io { path, .. } if *path == target), "{err}");
+        assert!(std::error::Error::source(&err).is_some(), "{err}");
+        assert_eq!(std::fs::read(&target).unwrap(), b"two");
+        assert_eq!(names(dir.path()).len(), 2, "{:?}", names(dir.path()));
+    }
 }

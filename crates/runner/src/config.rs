@@ -828,9 +828,10 @@ impl TrainConfig {
 }
 
 fn read_config_text(path: &Path) -> Result<String, RunError> {
-    std::fs::read_to_string(path).map_err(|e| RunError::Io {
+    std::fs::read_to_string(path).map_err(|source| RunError::Io {
         path: path.to_path_buf(),
-        message: e.to_string(),
+        action: "reading the config",
+        source,
     })
 }
 

@@ -15,12 +15,23 @@ pub enum RunError {
         /// What is wrong, naming the field.
         message: String,
     },
-    /// A file could not be read or written.
-    #[error("{path}: {message}")]
+    /// A file or directory could not be read or written.
+    #[error("{path}: {action}: {source}")]
     Io {
-        /// The file.
+        /// The file or directory.
         path: PathBuf,
-        /// The operating system's message and what was being done.
+        /// What was being done (`reading`, `creating the directory`, …).
+        action: &'static str,
+        /// The operating system's error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A directory of runs or a run's `progress.csv` that cannot be used as one.
+    #[error("{path}: {message}")]
+    RunFiles {
+        /// The directory or file.
+        path: PathBuf,
+        /// What is wrong with it.
         message: String,
     },
     /// A checkpoint does not parse or does not fit the run.
@@ -51,7 +62,11 @@ pub enum RunError {
     /// A buffer refused an input.
     #[error("replay buffer: {0}")]
     Buffer(#[from] herd_buffers::BufferError),
-    /// What went wrong while running an environment (a message of the runner's own).
+    /// Demo metadata herd-demos could not build.
+    #[error("{0}")]
+    Demo(#[from] herd_demos::DemoError),
+    /// What went wrong while running an environment (a message of the runner's own, with no
+    /// underlying error).
     #[error("environment: {0}")]
     Env(String),
     /// An environment could not be built or given a state.

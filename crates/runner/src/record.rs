@@ -30,8 +30,7 @@ pub fn recording_meta(
     match env {
         // The arm's metadata is herd-demos' (the same for generated demos and recordings).
         EnvConfig::Arm(arm) => {
-            return herd_demos::arm_meta(arm, dims, kind, seed)
-                .map_err(|e| RunError::Env(e.to_string()));
+            return Ok(herd_demos::arm_meta(arm, dims, kind, seed)?);
         }
         EnvConfig::Pendulum => meta.step_duration_ns = 50_000_000,
         EnvConfig::Driving { .. } => {
@@ -60,9 +59,10 @@ pub fn write_episodes(
     seeds: &[u64],
 ) -> Result<WriteReport, RunError> {
     if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(parent).map_err(|e| RunError::Io {
+        std::fs::create_dir_all(parent).map_err(|source| RunError::Io {
             path: path.to_path_buf(),
-            message: e.to_string(),
+            action: "creating its directory",
+            source,
         })?;
     }
     // One arm for every replay: a seeded reset fully determines the episode's start.

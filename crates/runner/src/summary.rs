@@ -25,11 +25,12 @@ pub struct RunGroup {
 
 fn read_table(dir: &Path) -> Result<ProgressTable, RunError> {
     let path = dir.join("progress.csv");
-    let text = std::fs::read_to_string(&path).map_err(|e| RunError::Io {
+    let text = std::fs::read_to_string(&path).map_err(|source| RunError::Io {
         path: path.clone(),
-        message: e.to_string(),
+        action: "reading",
+        source,
     })?;
-    ProgressTable::parse(&text).map_err(|message| RunError::Io { path, message })
+    ProgressTable::parse(&text).map_err(|message| RunError::RunFiles { path, message })
 }
 
 impl RunGroup {
@@ -58,9 +59,10 @@ impl RunGroup {
                 group.dirs.push(dir);
                 continue;
             }
-            let entries = std::fs::read_dir(&dir).map_err(|e| RunError::Io {
+            let entries = std::fs::read_dir(&dir).map_err(|source| RunError::Io {
                 path: dir.clone(),
-                message: format!("{e} (expected a run directory or a directory of runs)"),
+                action: "listing it (expected a run directory or a directory of runs)",
+                source,
             })?;
             let mut subdirs: Vec<PathBuf> = entries
                 .filter_map(|e| e.ok().map(|e| e.path()))
@@ -68,7 +70,7 @@ impl RunGroup {
                 .collect();
             subdirs.sort();
             if subdirs.is_empty() {
-                return Err(RunError::Io {
+                return Err(RunError::RunFiles {
                     path: dir,
                     message: "no progress.csv here or in any subdirectory".into(),
                 });
@@ -121,7 +123,7 @@ fn columns(
     table: &ProgressTable,
     metric: &str,
 ) -> Result<(Vec<f64>, Vec<f64>), RunError> {
-    let missing = |name: &str| RunError::Io {
+    let missing = |name: &str| RunError::RunFiles {
         path: dir.join("progress.csv"),
         message: format!("no column `{name}`"),
     };

@@ -131,7 +131,7 @@ const RUN_FILES: [&str; 5] = [
 
 /// Whether `name` is a file a run writes.
 fn is_run_file(name: &str) -> bool {
-    let base = name.strip_suffix(".tmp").unwrap_or(name);
+    let base = herd_record::temp::temporary_target(name).unwrap_or(name);
     RUN_FILES.contains(&base)
         || (base.starts_with("epoch_") && base.ends_with(".safetensors"))
         || (base.starts_with("state") && base.ends_with(".herd"))
@@ -145,7 +145,8 @@ fn run_files(run_dir: &Path) -> Result<Vec<PathBuf>, RunError> {
         Err(e) => {
             return Err(RunError::Io {
                 path: run_dir.to_path_buf(),
-                message: e.to_string(),
+                action: "listing the run directory",
+                source: e,
             });
         }
     };
@@ -203,15 +204,17 @@ pub fn train_workers(
                 });
             }
             for file in &existing {
-                std::fs::remove_file(file).map_err(|e| RunError::Io {
+                std::fs::remove_file(file).map_err(|source| RunError::Io {
                     path: file.clone(),
-                    message: e.to_string(),
+                    action: "removing it (--overwrite)",
+                    source,
                 })?;
             }
         }
-        std::fs::create_dir_all(run_dir).map_err(|e| RunError::Io {
+        std::fs::create_dir_all(run_dir).map_err(|source| RunError::Io {
             path: run_dir.to_path_buf(),
-            message: e.to_string(),
+            action: "creating the run directory",
+            source,
         })?;
         checkpoint::write_atomic_with(
             &run_dir.join("config.toml"),

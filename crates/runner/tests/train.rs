@@ -511,7 +511,7 @@ fn a_failing_writer_leaves_the_last_checkpoint_and_state_loadable() {
         "{err}"
     );
     assert!(
-        names(&run).iter().all(|n| !n.ends_with(".tmp")),
+        names(&run).iter().all(|n| !n.contains(".herd-tmp-")),
         "{:?}",
         names(&run)
     );

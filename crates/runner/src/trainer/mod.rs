@@ -314,9 +314,10 @@ impl Trainer {
         };
         self.agreed(committed)?;
         let moved = if rank > 0 {
-            std::fs::rename(&pending, &path).map_err(|e| RunError::Io {
+            std::fs::rename(&pending, &path).map_err(|source| RunError::Io {
                 path: path.clone(),
-                message: format!("moving {} into place: {e}", pending.display()),
+                action: "moving the worker's pending state file into place",
+                source,
             })
         } else {
             Ok(())
@@ -405,9 +406,10 @@ impl Trainer {
             if candidate == &pending {
                 // Killed between the commit and this rank's rename: finish it, so that the
                 // next pending write cannot replace the committed file.
-                std::fs::rename(&pending, &path).map_err(|e| RunError::Io {
+                std::fs::rename(&pending, &path).map_err(|source| RunError::Io {
                     path: path.clone(),
-                    message: format!("moving {} into place: {e}", pending.display()),
+                    action: "moving the worker's pending state file into place",
+                    source,
                 })?;
             }
             let parts = state::StateParts::decode(&bytes, &path)?;

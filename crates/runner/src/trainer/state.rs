@@ -71,9 +71,10 @@ pub(super) struct Membership {
 
 /// SHA-256 of a file's bytes.
 pub fn file_sha256(path: &Path) -> Result<Vec<u8>, RunError> {
-    let bytes = std::fs::read(path).map_err(|e| RunError::Io {
+    let bytes = std::fs::read(path).map_err(|source| RunError::Io {
         path: path.to_path_buf(),
-        message: e.to_string(),
+        action: "reading",
+        source,
     })?;
     Ok(Sha256::digest(&bytes).to_vec())
 }
