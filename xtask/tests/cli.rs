@@ -1,13 +1,12 @@
 //! The command line refuses to clobber and survives a closed or full standard output.
 
+mod common;
+
 use std::path::Path;
 use std::process::{Command, Output};
 
 fn xtask(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_xtask"))
-        .args(args)
-        .output()
-        .expect("xtask runs")
+    common::xtask().args(args).output().expect("xtask runs")
 }
 
 fn stderr(output: &Output) -> String {

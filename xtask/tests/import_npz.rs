@@ -2,24 +2,14 @@
 //! writes holds the fixture's values, and an existing `--out` is refused without
 //! `--overwrite`.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
 
 use herd_record::{Expect, ReadMode, import_npz, read_demo_file};
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .unwrap()
-        .to_path_buf()
-}
+use common::workspace as root;
 
 fn xtask(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_xtask"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .unwrap()
+    common::xtask().args(args).output().unwrap()
 }
 
 #[test]

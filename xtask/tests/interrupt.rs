@@ -3,25 +3,12 @@
 //! as an uninterrupted one. The run is held in the write through the test-only
 //! `HERD_TEST_PAUSE_AT=<point>:<n>:hold` hook, which the first Ctrl-C does not release.
 
-use std::io::{BufRead, BufReader};
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::PathBuf;
 use std::process::{Command, Stdio};
 
-fn xtask() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_xtask"));
-    c.current_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join(".."));
-    c
-}
-
-fn run_ok(args: &[&str]) {
-    let out = xtask().args(args).output().unwrap();
-    assert!(
-        out.status.success(),
-        "{args:?}: {}\n{}",
-        out.status,
-        String::from_utf8_lossy(&out.stderr)
-    );
-}
+use common::{Lines, files, run_ok, wait_or_kill, xtask};
 
 fn sigint(pid: u32) {
     let status = Command::new("kill")
@@ -29,46 +16,6 @@ fn sigint(pid: u32) {
         .status()
         .unwrap();
     assert!(status.success());
-}
-
-/// Reads stderr lines until one contains `what`; the lines seen go into `seen`.
-fn wait_for(stderr: &mut impl BufRead, what: &str, seen: &mut Vec<String>) {
-    loop {
-        let mut line = String::new();
-        assert!(
-            stderr.read_line(&mut line).unwrap() > 0,
-            "the run ended before printing {what:?}:\n{}",
-            seen.join("")
-        );
-        let found = line.contains(what);
-        seen.push(line);
-        if found {
-            return;
-        }
-    }
-}
-
-fn files(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
-    names
-}
-
-/// `progress.csv` without its wall-time column (the fifth).
-fn csv_without_wall_time(dir: &Path) -> String {
-    std::fs::read_to_string(dir.join("progress.csv"))
-        .unwrap()
-        .lines()
-        .map(|l| {
-            let mut cells: Vec<&str> = l.split(',').collect();
-            cells.remove(4);
-            cells.join(",")
-        })
-        .collect::<Vec<_>>()
-        .join("\n")
 }
 
 #[cfg(unix)]
@@ -107,9 +54,8 @@ fn a_second_ctrl_c_exits_at_once_and_the_last_complete_state_resumes() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let mut stderr = BufReader::new(child.stderr.take().unwrap());
-    let mut seen = Vec::new();
-    wait_for(&mut stderr, "herd-test: paused at state.write", &mut seen);
+    let mut stderr = Lines::new(child.stderr.take().unwrap());
+    stderr.expect(&mut child, "herd-test: paused at state.write");
     let complete = std::fs::read(stopped.join("state.herd")).unwrap();
     assert!(
         files(&stopped)
@@ -120,7 +66,7 @@ fn a_second_ctrl_c_exits_at_once_and_the_last_complete_state_resumes() {
     );
 
     sigint(child.id());
-    wait_for(&mut stderr, "press Ctrl-C again to exit at once", &mut seen);
+    stderr.expect(&mut child, "press Ctrl-C again to exit at once");
     // Still held: the first Ctrl-C waits for the cycle to end.
     std::thread::sleep(std::time::Duration::from_millis(300));
     assert!(
@@ -129,7 +75,7 @@ fn a_second_ctrl_c_exits_at_once_and_the_last_complete_state_resumes() {
     );
     sigint(child.id());
     let start = std::time::Instant::now();
-    let status = child.wait().unwrap();
+    let status = wait_or_kill(&mut child, "the second Ctrl-C did not end the run");
     assert!(
         start.elapsed().as_secs() < 10,
         "the second Ctrl-C did not exit at once"
@@ -146,18 +92,5 @@ fn a_second_ctrl_c_exits_at_once_and_the_last_complete_state_resumes() {
 
     // It resumes and ends as the uninterrupted run did.
     run_ok(&["train", "--resume", stopped.to_str().unwrap()]);
-    assert_eq!(files(&reference), files(&stopped));
-    assert_eq!(
-        csv_without_wall_time(&reference),
-        csv_without_wall_time(&stopped)
-    );
-    for name in files(&reference) {
-        if name.ends_with(".safetensors") {
-            assert!(
-                std::fs::read(reference.join(&name)).unwrap()
-                    == std::fs::read(stopped.join(&name)).unwrap(),
-                "{name} differs after resuming"
-            );
-        }
-    }
+    common::assert_same_run(&reference, &stopped);
 }

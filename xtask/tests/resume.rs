@@ -6,29 +6,14 @@
 //! too, and a state file of the previous format is refused with a clear message. The points
 //! are reached through the test-only `HERD_TEST_PAUSE_AT` hook.
 
-use std::io::{BufRead, BufReader};
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::Path;
 use std::process::{Command, Stdio};
 
-fn xtask() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_xtask"));
-    c.current_dir(workspace());
-    c
-}
-
-fn workspace() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-fn run_ok(args: &[&str]) {
-    let out = xtask().args(args).output().unwrap();
-    assert!(
-        out.status.success(),
-        "{args:?}: {}\n{}",
-        out.status,
-        String::from_utf8_lossy(&out.stderr)
-    );
-}
+use common::{
+    Lines, assert_same_run, csv_without_wall_time, run_ok, wait_or_kill, workspace, xtask,
+};
 
 /// Runs `args` until it pauses at the `n`-th `point`, then SIGKILLs it.
 fn kill_at(args: &[&str], point: &str, n: usize) {
@@ -39,61 +24,15 @@ fn kill_at(args: &[&str], point: &str, n: usize) {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let stderr = BufReader::new(child.stderr.take().unwrap());
-    let mut seen = Vec::new();
-    for line in stderr.lines() {
-        let line = line.unwrap();
-        if line == format!("herd-test: paused at {point}") {
-            child.kill().unwrap(); // SIGKILL
-            child.wait().unwrap();
-            return;
-        }
-        seen.push(line);
+    let mut stderr = Lines::new(child.stderr.take().unwrap());
+    let paused = format!("herd-test: paused at {point}");
+    if let Err(report) = stderr.wait_until(|line| line == paused) {
+        let _ = child.kill();
+        let status = child.wait().unwrap();
+        panic!("{args:?} ({status}) did not pause at {point}:{n}: {report}");
     }
-    let status = child.wait().unwrap();
-    panic!(
-        "{args:?} ended ({status}) before {point}:{n}:\n{}",
-        seen.join("\n")
-    );
-}
-
-/// `progress.csv` without the wall-time column.
-fn csv_without_wall_time(dir: &Path) -> String {
-    let text = std::fs::read_to_string(dir.join("progress.csv")).unwrap();
-    text.lines()
-        .map(|l| {
-            let mut cells: Vec<&str> = l.split(',').collect();
-            cells.remove(4); // wall_s
-            cells.join(",")
-        })
-        .collect::<Vec<_>>()
-        .join("\n")
-}
-
-fn files(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
-    names
-}
-
-fn assert_same_run(reference: &Path, resumed: &Path) {
-    assert_eq!(files(reference), files(resumed));
-    assert_eq!(
-        csv_without_wall_time(reference),
-        csv_without_wall_time(resumed)
-    );
-    for name in files(reference) {
-        if name.ends_with(".safetensors") || name == "config.toml" {
-            assert!(
-                std::fs::read(reference.join(&name)).unwrap()
-                    == std::fs::read(resumed.join(&name)).unwrap(),
-                "{name} differs after resuming"
-            );
-        }
-    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
 }
 
 /// Kills a run at each point in turn (resuming in between), then lets it finish.
@@ -278,23 +217,17 @@ fn ctrl_c_stops_after_the_cycle_with_exit_130_and_the_resumed_run_is_identical()
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let mut stderr = BufReader::new(child.stderr.take().unwrap());
-    let mut line = String::new();
-    while !line.contains("herd-test: paused at cycle") {
-        line.clear();
-        assert!(
-            stderr.read_line(&mut line).unwrap() > 0,
-            "the run ended before pausing"
-        );
-    }
+    let mut stderr = Lines::new(child.stderr.take().unwrap());
+    let stdout = Lines::new(child.stdout.take().unwrap());
+    stderr.expect(&mut child, "herd-test: paused at cycle");
     let sigint = Command::new("kill")
         .args(["-INT", &child.id().to_string()])
         .status()
         .unwrap();
     assert!(sigint.success());
-    let out = child.wait_with_output().unwrap();
-    assert_eq!(out.status.code(), Some(130));
-    let stdout = String::from_utf8_lossy(&out.stdout);
+    let status = wait_or_kill(&mut child, "Ctrl-C did not stop the run");
+    assert_eq!(status.code(), Some(130));
+    let stdout = stdout.rest();
     let command = format!("cargo xtask train --resume {}", stopped.display());
     assert!(stdout.contains(&command), "{stdout}");
     run_ok(&["train", "--resume", stopped.to_str().unwrap()]);

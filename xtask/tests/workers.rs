@@ -11,11 +11,15 @@
 //! resumes to the same bytes. The kill points are reached through the test-only
 //! `HERD_TEST_PAUSE_AT` / `HERD_TEST_PAUSE_RANK` hook of `xtask train`.
 
-use std::io::{BufRead, BufReader, Read};
+mod common;
+
+use std::io::Read;
 use std::os::unix::process::CommandExt;
 use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
+
+use common::{Lines, assert_same_run, csv_without_wall_time};
 
 const PENDULUM_TINY: &str = r#"
 [env]
@@ -69,29 +73,6 @@ fn train(config: &Path, run_dir: &Path, workers: usize) -> (String, String) {
         "xtask train --workers {workers} failed\n--- stdout\n{stdout}\n--- stderr\n{stderr}"
     );
     (stdout, stderr)
-}
-
-/// `progress.csv` without the wall-time column (the only field that may differ).
-fn csv_without_wall_time(dir: &Path) -> String {
-    let text = std::fs::read_to_string(dir.join("progress.csv")).unwrap();
-    let wall = text
-        .lines()
-        .next()
-        .unwrap()
-        .split(',')
-        .position(|c| c == "wall_s")
-        .expect("a wall_s column");
-    text.lines()
-        .map(|l| {
-            l.split(',')
-                .enumerate()
-                .filter(|(i, _)| *i != wall)
-                .map(|(_, c)| c)
-                .collect::<Vec<_>>()
-                .join(",")
-        })
-        .collect::<Vec<_>>()
-        .join("\n")
 }
 
 #[test]
@@ -292,17 +273,15 @@ fn kill_job(child: &std::process::Child) {
     }
 }
 
-/// The rest of a job's stderr.
-type Stderr = BufReader<std::process::ChildStderr>;
-
-/// Starts `args` (with `env`) in its own process group and waits for the first
-/// `herd-test: paused at <point>` line; returns the job, that line and the rest of its
-/// stderr (kept open: the job would die of a closed pipe otherwise).
+/// Starts `args` (with `env`) in its own session and waits (at most [`common::WAIT`]) for
+/// the first `herd-test: paused at <point>` line; returns the job, that line and the rest of
+/// its stderr (kept open: the job would die of a closed pipe otherwise). A job that ends or
+/// stays silent first is killed and the test fails with what it printed.
 fn start_until_paused(
     args: &[String],
     env: &[(&str, String)],
     point: &str,
-) -> (std::process::Child, String, Stderr) {
+) -> (std::process::Child, String, Lines) {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_xtask"));
     own_session(&mut cmd)
         .args(args)
@@ -310,25 +289,16 @@ fn start_until_paused(
         .stdout(Stdio::null())
         .stderr(Stdio::piped());
     let mut child = cmd.spawn().expect("spawning xtask");
-    let mut stderr = BufReader::new(child.stderr.take().unwrap());
-    let mut seen = Vec::new();
+    let mut stderr = Lines::new(child.stderr.take().unwrap());
     let prefix = format!("herd-test: paused at {point}");
-    loop {
-        let mut line = String::new();
-        if stderr.read_line(&mut line).unwrap() == 0 {
-            break;
+    match stderr.wait_until(|line| line.trim_end().starts_with(&prefix)) {
+        Ok(line) => (child, line.trim_end().to_string(), stderr),
+        Err(report) => {
+            kill_job(&child);
+            let status = child.wait().unwrap();
+            panic!("{args:?} ({status}) did not pause at {point}: {report}");
         }
-        let line = line.trim_end().to_string();
-        if line.starts_with(&prefix) {
-            return (child, line, stderr);
-        }
-        seen.push(line);
     }
-    let status = child.wait().unwrap();
-    panic!(
-        "{args:?} ended ({status}) before pausing at {point}:\n{}",
-        seen.join("\n")
-    );
 }
 
 /// Runs `args` until a rank pauses at the `n`-th `point`, then SIGKILLs the whole job (the
@@ -349,28 +319,12 @@ fn kill_job_at(args: &[String], point: &str, n: usize) {
 /// and for all its processes to be gone; returns its status and the rest of its stderr.
 fn wait_for(
     mut child: std::process::Child,
-    mut stderr: Stderr,
+    stderr: Lines,
     hung: &str,
 ) -> (std::process::ExitStatus, String) {
-    let reader = std::thread::spawn(move || {
-        let mut s = String::new();
-        stderr.read_to_string(&mut s).ok();
-        s
-    });
-    let start = Instant::now();
-    let status = loop {
-        if let Some(status) = child.try_wait().unwrap() {
-            break status;
-        }
-        if start.elapsed() > JOB_TIMEOUT {
-            kill_job(&child);
-            child.wait().ok();
-            panic!("{hung}");
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    };
+    let status = common::wait_bounded(&mut child, JOB_TIMEOUT, |c| kill_job(c), hung);
     wait_job_gone(child.id());
-    (status, reader.join().unwrap_or_default())
+    (status, stderr.rest())
 }
 
 /// Waits until no process of the job's session `sid` is left (the ranks may outlive mpirun
@@ -391,34 +345,6 @@ fn owned(args: &[&str]) -> Vec<String> {
     args.iter().map(|s| s.to_string()).collect()
 }
 
-fn file_names(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
-    names
-}
-
-/// The same files, the same log (but wall time) and the same checkpoint and config bytes.
-fn assert_same_run(reference: &Path, resumed: &Path) {
-    assert_eq!(file_names(reference), file_names(resumed));
-    assert_eq!(
-        csv_without_wall_time(reference),
-        csv_without_wall_time(resumed)
-    );
-    for name in file_names(reference) {
-        if name.ends_with(".safetensors") || name == "config.toml" {
-            assert!(
-                std::fs::read(reference.join(&name)).unwrap()
-                    == std::fs::read(resumed.join(&name)).unwrap(),
-                "{name} differs after resuming"
-            );
-        }
-    }
-}
-
-/// The 2-worker run of `config` written to `dir`, uninterrupted.
 fn reference_run(config: &Path, dir: &Path) {
     let (c, d) = (config.to_str().unwrap(), dir.to_str().unwrap());
     let (ok, stderr) = finish(xtask(&fresh_args(c, d)));
@@ -439,7 +365,7 @@ fn sigkill_and_resume(td3: bool) {
     assert!(
         killed.join("state.rank1.next.herd").exists(),
         "the kill did not fall between the ranks' writes: {:?}",
-        file_names(&killed)
+        common::files(&killed)
     );
     // Resumed, then killed again once epoch 1's set is in place.
     kill_job_at(&resume_args(k, 2), "epoch.state", 1);
@@ -542,7 +468,7 @@ fn a_rank_that_dies_or_fails_ends_the_job_naming_it_and_the_run_resumes() {
         rest.contains("rank 1") && (rest.contains("signal 9") || rest.contains("Killed")),
         "the launcher did not name the dead rank:\n{rest}"
     );
-    for name in file_names(&died) {
+    for name in common::files(&died) {
         if name.ends_with(".safetensors") {
             assert_loadable(&died.join(name));
         }

@@ -6,6 +6,7 @@
 //!
 //! `HERD_FUZZ_CASES` cases (3,000 unless set; 100,000 with `HERD_LONG=1`), seeded.
 
+mod common;
 #[path = "../../record/tests/common/peak_alloc.rs"]
 mod peak_alloc;
 
@@ -21,14 +22,7 @@ use proptest::sample::Index;
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 
 fn cases() -> u32 {
-    if let Ok(text) = std::env::var("HERD_FUZZ_CASES") {
-        return text.parse().expect("HERD_FUZZ_CASES is a number");
-    }
-    if std::env::var("HERD_LONG").is_ok_and(|v| v == "1") {
-        100_000
-    } else {
-        3_000
-    }
+    common::fuzz_cases(3_000, 100_000)
 }
 
 const HOSTILE: [&str; 16] = [

@@ -9,6 +9,7 @@
 //!
 //! `HERD_FUZZ_CASES` cases per reader (1,000 unless set; 20,000 with `HERD_LONG=1`), seeded.
 
+mod common;
 #[path = "../../record/tests/common/peak_alloc.rs"]
 mod peak_alloc;
 
@@ -28,14 +29,7 @@ use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 use sha2::{Digest, Sha256};
 
 fn cases() -> u32 {
-    if let Ok(text) = std::env::var("HERD_FUZZ_CASES") {
-        return text.parse().expect("HERD_FUZZ_CASES is a number");
-    }
-    if std::env::var("HERD_LONG").is_ok_and(|v| v == "1") {
-        20_000
-    } else {
-        1_000
-    }
+    common::fuzz_cases(1_000, 20_000)
 }
 
 const CONFIG: &str = "[env]\nkind = \"bit_flip\"\nn = 4\n[algo]\nkind = \"dqn\"\nhidden = [8]\n[her]\nstrategy = \"future\"\n[exploration]\nrandom_eps = 0.2\n[training]\nn_epochs = 1\nn_cycles = 2\nn_batches = 2\nbatch_size = 8\nbuffer_size = 400\nn_test_rollouts = 2\nseed = 4\n";
