@@ -85,15 +85,14 @@ pub fn run(args: GenDemosArgs) -> Result<()> {
     if let Some(parent) = out.parent() {
         std::fs::create_dir_all(parent)?;
     }
-    let summary = if task == "driving" {
-        anyhow::ensure!(
-            action_noise == 0.0 && waypoint_jitter == 0.0 && poor_fraction == 0.0,
-            "--action-noise, --waypoint-jitter and --poor-fraction apply to the arm tasks only"
-        );
-        herd_runner::record::gen_driving_demos(n, driving_steps, &out, seed, only_successful)?
-    } else {
-        herd_demos::gen_demos_command(&task, n, &out, seed, threads, options, !json)?
-    };
+    let source = herd_runner::record::DemoSource::by_name(&task, driving_steps)?;
+    anyhow::ensure!(
+        source.takes_spoiling()
+            || (action_noise == 0.0 && waypoint_jitter == 0.0 && poor_fraction == 0.0),
+        "--action-noise, --waypoint-jitter and --poor-fraction apply to the arm tasks only"
+    );
+    let summary =
+        herd_runner::record::generate_demos(&source, n, &out, seed, threads, &options, !json)?;
     if json {
         crate::output::print(serde_json::to_string(&summary)?)
     } else if summary.episodes == 0 {

@@ -66,7 +66,7 @@ enum Command {
 fn main() {
     let stop = signals::install();
     if let Err(e) = run(Cli::parse(), stop) {
-        output::eprint(format_args!("error: {e:#}"));
+        output::eprint(format_args!("error: {}", output::error_chain(&e)));
         std::process::exit(1);
     }
 }

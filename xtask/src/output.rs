@@ -93,3 +93,47 @@ pub fn eprint(text: impl std::fmt::Display) {
     let mut err = std::io::stderr().lock();
     let _ = err.write_all(line.as_bytes()).and_then(|()| err.flush());
 }
+
+/// An error and its causes on one line, `outer: cause: …`, like anyhow's `{:#}`, except that a
+/// cause is left out when the message before already says it: herd's errors quote their
+/// cause in their own message and also keep it as their `source()`, which `{:#}` would
+/// print twice.
+pub fn error_chain(e: &anyhow::Error) -> String {
+    let mut text = e.to_string();
+    for cause in e.chain().skip(1) {
+        let cause = cause.to_string();
+        if !text.contains(&cause) {
+            text.push_str(": ");
+            text.push_str(&cause);
+        }
+    }
+    text
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Debug)]
+    struct Quoting(std::io::Error);
+    impl std::fmt::Display for Quoting {
+        fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            write!(f, "a.toml: reading: {}", self.0)
+        }
+    }
+    impl std::error::Error for Quoting {
+        fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+            Some(&self.0)
+        }
+    }
+
+    #[test]
+    fn a_cause_is_printed_once() {
+        let quoting = anyhow::Error::new(Quoting(std::io::Error::other("gone")));
+        assert_eq!(error_chain(&quoting), "a.toml: reading: gone");
+        let context = quoting.context("training x");
+        assert_eq!(error_chain(&context), "training x: a.toml: reading: gone");
+        let plain = anyhow::Error::new(std::io::Error::other("gone")).context("opening");
+        assert_eq!(error_chain(&plain), "opening: gone");
+    }
+}

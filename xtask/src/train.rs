@@ -80,30 +80,21 @@ fn ensure_demos(cfg: &TrainConfig, json: bool) -> Result<()> {
             demos.file.display()
         ))?;
     }
-    let summary = match &cfg.env {
-        herd_runner::config::EnvConfig::Arm(arm) => herd_demos::gen_demos_with_config(
-            arm,
-            n,
-            &demos.file,
-            GENERATED_DEMOS_SEED,
-            cfg.training.threads,
-            Default::default(),
-            !json,
-        )?,
-        herd_runner::config::EnvConfig::Driving { max_steps } => {
-            herd_runner::record::gen_driving_demos(
-                n,
-                *max_steps,
-                &demos.file,
-                GENERATED_DEMOS_SEED,
-                false,
-            )?
-        }
-        _ => anyhow::bail!(
+    let Some(source) = herd_runner::record::DemoSource::for_env(&cfg.env) else {
+        anyhow::bail!(
             "{}: not found (no demonstrator exists for this environment to generate it)",
             demos.file.display()
-        ),
+        );
     };
+    let summary = herd_runner::record::generate_demos(
+        &source,
+        n,
+        &demos.file,
+        GENERATED_DEMOS_SEED,
+        cfg.training.threads,
+        &Default::default(),
+        !json,
+    )?;
     if !json {
         crate::output::print(format_args!(
             "generated {} ({} demos, demonstrator success {:.3})",
@@ -234,7 +225,10 @@ pub fn run(args: TrainArgs, stop: Arc<AtomicBool>) -> Result<()> {
                     "resume with: cargo xtask train --resume {}{workers}",
                     run_dir.display()
                 )) {
-                    crate::output::eprint(format_args!("error: {e:#}"));
+                    crate::output::eprint(format_args!(
+                        "error: {}",
+                        crate::output::error_chain(&e)
+                    ));
                 }
             }
             std::process::exit(130);

@@ -124,7 +124,7 @@ pub fn in_rank_order(
 ) -> Result<()> {
     for turn in 0..collective.size() {
         let outcome = if turn == collective.rank() {
-            step().map_err(|e| format!("{e:#}"))
+            step().map_err(|e| crate::output::error_chain(&e))
         } else {
             Ok(())
         };

@@ -451,7 +451,10 @@ mod tests {
             Err(std::io::Error::other("no space left on device"))
         }));
         let err = write_atomic_with(&target, b"three", &failing, &|| {}).unwrap_err();
-        assert!(matches!(&err, RunError::Io { path, .. } if *path == target), "{err}");
+        assert!(
+            matches!(&err, RunError::Io { path, .. } if *path == target),
+            "{err}"
+        );
         assert!(std::error::Error::source(&err).is_some(), "{err}");
         assert_eq!(std::fs::read(&target).unwrap(), b"two");
         assert_eq!(names(dir.path()).len(), 2, "{:?}", names(dir.path()));

@@ -2,6 +2,10 @@
 //! `eval --record` for a learned policy, and demo files made by any [`Policy`] on any
 //! environment of a config (the driving track's hand-coded driver gives Zuo et al.'s demos).
 //!
+//! [`generate_demos`] is the one entry of demo generation (`cargo xtask gen-demos`, and
+//! `train` making a missing demo file): a [`DemoSource`] names the demonstrator, herd-demos'
+//! scripted one for the arm tasks (generated there, in parallel) or a [`Policy`] run here.
+//!
 //! Every recorded episode starts from a seeded reset, so a file can be replayed exactly. For
 //! the arm the episodes are replayed once more in a fresh environment to draw the
 //! `foxglove.SceneUpdate` channel; the replay must reproduce every recorded observation bit
@@ -166,6 +170,96 @@ pub fn policy_episodes(
         }
     }
     Ok((episodes, seeds, successes as f64 / n.max(1) as f64))
+}
+
+/// Which demonstrator a demo file comes from.
+#[derive(Debug, Clone, PartialEq)]
+// One value per generation: the arm variant's size costs nothing worth a Box.
+#[allow(clippy::large_enum_variant)]
+pub enum DemoSource {
+    /// herd-demos' scripted demonstrator in an arm environment.
+    Scripted(herd_sim::ArmEnvConfig),
+    /// The driving track's hand-coded driver ([`herd_envs::HandCodedDriver`], default track),
+    /// `max_steps` per episode.
+    Driver {
+        /// Episode length, steps.
+        max_steps: usize,
+    },
+}
+
+impl DemoSource {
+    /// The demonstrator `gen-demos --task` names: `driving` (episodes of `driving_steps`), or
+    /// an arm task with its default environment (herd-sim's bundled robot; Stack with 2
+    /// blocks).
+    pub fn by_name(task: &str, driving_steps: usize) -> Result<Self, RunError> {
+        if task == "driving" {
+            return Ok(DemoSource::Driver {
+                max_steps: driving_steps,
+            });
+        }
+        let task = herd_demos::parse_task(task)?;
+        Ok(DemoSource::Scripted(herd_sim::ArmEnvConfig::for_task(task)))
+    }
+
+    /// The demonstrator of a run's environment (the arm's with the config's own settings);
+    /// `None` for an environment without one.
+    pub fn for_env(env: &EnvConfig) -> Option<Self> {
+        match env {
+            EnvConfig::Arm(arm) => Some(DemoSource::Scripted(arm.clone())),
+            EnvConfig::Driving { max_steps } => Some(DemoSource::Driver {
+                max_steps: *max_steps,
+            }),
+            EnvConfig::Pendulum | EnvConfig::BitFlip { .. } => None,
+        }
+    }
+
+    /// Whether the demonstrator takes `DemoOptions`' spoiling options (action noise,
+    /// waypoint jitter, poor episodes); the driver takes only `only_successful`.
+    pub fn takes_spoiling(&self) -> bool {
+        matches!(self, DemoSource::Scripted(_))
+    }
+}
+
+/// Generates `n` demos of `source` with `seed` and writes them to `out` (atomically); the
+/// scripted demonstrator runs on `threads` threads with `options` and, if asked, a progress
+/// bar, the driver on one thread with `options.only_successful` (its other options must be
+/// off). Deterministic for a seed, whatever the thread count.
+pub fn generate_demos(
+    source: &DemoSource,
+    n: usize,
+    out: &Path,
+    seed: u64,
+    threads: usize,
+    options: &herd_demos::DemoOptions,
+    show_progress: bool,
+) -> Result<herd_demos::GenDemosSummary, RunError> {
+    match source {
+        DemoSource::Scripted(arm) => Ok(herd_demos::gen_demos_with_config(
+            arm,
+            n,
+            out,
+            seed,
+            threads,
+            options.clone(),
+            show_progress,
+        )?),
+        DemoSource::Driver { max_steps } => {
+            let spoiled = [
+                ("action_noise", options.action_noise),
+                ("waypoint_jitter", options.waypoint_jitter),
+                ("poor_fraction", options.poor_fraction),
+            ];
+            if let Some(&(field, value)) = spoiled.iter().find(|(_, v)| *v != 0.0) {
+                return Err(herd_demos::DemoError::Option {
+                    field,
+                    expected: "0 for the driving track's driver (an arm task option)",
+                    found: value.to_string(),
+                }
+                .into());
+            }
+            gen_driving_demos(n, *max_steps, out, seed, options.only_successful)
+        }
+    }
 }
 
 /// `cargo xtask gen-demos --task driving`: `n` episodes of the driving track's hand-coded

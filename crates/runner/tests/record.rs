@@ -84,8 +84,33 @@ fn driving_demos_are_deterministic_and_feed_a_zuo_run() {
     let a = dir.path().join("a.mcap");
     let b = dir.path().join("b.mcap");
     let summary = herd_runner::record::gen_driving_demos(3, 120, &a, 5, false).unwrap();
-    herd_runner::record::gen_driving_demos(3, 120, &b, 5, false).unwrap();
+    // The one entry of demo generation gives the same file for the driver.
+    use herd_runner::record::{DemoSource, generate_demos};
+    let driver = DemoSource::by_name("driving", 120).unwrap();
+    assert_eq!(
+        driver,
+        DemoSource::for_env(&EnvConfig::Driving { max_steps: 120 }).unwrap()
+    );
+    let options = herd_demos::DemoOptions::default();
+    generate_demos(&driver, 3, &b, 5, 2, &options, false).unwrap();
     assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    // The arm's spoiling options are refused for the driver, naming the option.
+    let noisy = herd_demos::DemoOptions {
+        waypoint_jitter: 0.1,
+        ..Default::default()
+    };
+    let err = generate_demos(&driver, 3, &dir.path().join("c.mcap"), 5, 1, &noisy, false)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("waypoint_jitter"), "{err}");
+    assert!(!dir.path().join("c.mcap").exists());
+    let err = DemoSource::by_name("drive", 120).unwrap_err().to_string();
+    assert!(err.contains("unknown task `drive`"), "{err}");
+    assert!(matches!(
+        DemoSource::by_name("push", 120).unwrap(),
+        DemoSource::Scripted(arm) if arm.task == herd_sim::Task::Push
+    ));
+    assert!(DemoSource::for_env(&EnvConfig::Pendulum).is_none());
     assert_eq!((summary.episodes, summary.attempted), (3, 3));
     // The driver keeps the car on the track at 40 km/h: every step moves it forward.
     assert!(summary.mean_length == 120.0, "{summary:?}");

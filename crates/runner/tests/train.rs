@@ -5,7 +5,7 @@ use std::path::Path;
 
 use herd_runner::checkpoint;
 use herd_runner::checkpoint::FileWriter;
-use herd_runner::config::{EnvConfig, Strategy, TrainConfig};
+use herd_runner::config::{EnvConfig, GoalStrategy, TrainConfig};
 use herd_runner::train::{Hook, RunOptions, resume, train};
 
 fn config(text: &str) -> TrainConfig {
@@ -146,7 +146,7 @@ fn checkpoint_for_another_network_is_refused_naming_file_and_tensor() {
     assert!(summary.mean_return < 0.0);
 }
 
-fn bitflip(n: usize, strategy: Strategy, epochs: usize) -> TrainConfig {
+fn bitflip(n: usize, strategy: GoalStrategy, epochs: usize) -> TrainConfig {
     let mut c = TrainConfig::load(
         &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/bitflip_dqn_her.toml"),
     )
@@ -166,13 +166,13 @@ fn bitflip(n: usize, strategy: Strategy, epochs: usize) -> TrainConfig {
 fn dqn_with_her_solves_bit_flipping_and_fails_without() {
     let dir = tempfile::tempdir().unwrap();
     let with = train(
-        &bitflip(12, Strategy::Future, 6),
+        &bitflip(12, GoalStrategy::Future, 6),
         &dir.path().join("her"),
         &RunOptions::default(),
     )
     .unwrap();
     let without = train(
-        &bitflip(12, Strategy::None, 6),
+        &bitflip(12, GoalStrategy::None, 6),
         &dir.path().join("none"),
         &RunOptions::default(),
     )
@@ -197,7 +197,7 @@ fn dqn_with_her_solves_40_and_50_bits() {
     let dir = tempfile::tempdir().unwrap();
     // The budgets of configs/bitflip_dqn_her.toml (40 epochs) and bitflip50_dqn_her.toml (100).
     for (n, epochs) in [(40, 40), (50, 100)] {
-        let mut c = bitflip(n, Strategy::Future, epochs);
+        let mut c = bitflip(n, GoalStrategy::Future, epochs);
         c.training.n_cycles = 50;
         c.training.n_test_rollouts = 20;
         let s = train(
@@ -208,7 +208,7 @@ fn dqn_with_her_solves_40_and_50_bits() {
         .unwrap();
         assert!(s.best_success_rate >= Some(0.9), "{n} bits: {s:?}");
     }
-    let mut c = bitflip(40, Strategy::None, 40);
+    let mut c = bitflip(40, GoalStrategy::None, 40);
     c.training.n_cycles = 50;
     let s = train(&c, &dir.path().join("none40"), &RunOptions::default()).unwrap();
     assert!(
