@@ -15,6 +15,9 @@
 //!   replay + demo rows; integrated replay), with [`relabelled_transitions`], the normaliser
 //!   feed of new episodes.
 //! * `bench` (feature `bench`) — sampling throughput on Fetch-sized episodes for `cargo xtask bench`.
+//! * Feature `serde` — `Serialize` / `Deserialize` on the settings ([`HerConfig`],
+//!   [`GoalStrategy`], [`MixProportions`], [`IntegratedConfig`]): a missing key takes its
+//!   `Default`, an unknown key is refused.
 //!
 //! Sampling appends to a caller-owned [`herd_core::Batch`] and does not allocate once the batch
 //! has capacity, so several buffers can fill one batch.
