@@ -851,26 +851,11 @@ pub fn export_npz(path: &Path, episodes: &[Episode]) -> Result<(), RecordError> 
         ),
     ];
 
-    let file_name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let dir = match path.parent() {
-        Some(parent) if !parent.as_os_str().is_empty() => parent,
-        _ => Path::new("."),
-    };
     crate::temp::remove_stale_and_say(path);
-    let prefix = crate::temp::prefix(&file_name);
-    let mut builder = tempfile::Builder::new();
-    builder.prefix(&prefix);
-    // The finished file gets the permissions of any new file, not the temporary's 0o600.
-    #[cfg(unix)]
-    builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
-    let (file, temp_path) = builder
-        .tempfile_in(dir)
+    let (file, temp_path) = crate::temp::create_beside(path)
         .and_then(|f| f.keep().map_err(|e| e.error))
         .map_err(|source| RecordError::Io {
-            path: dir.join(format!("{prefix}*")),
+            path: crate::temp::pattern(path),
             action: "create",
             source,
         })?;

@@ -16,6 +16,41 @@ pub fn prefix(file_name: &str) -> String {
     format!(".{file_name}.herd-tmp-{}-", std::process::id())
 }
 
+/// Creates this process's temporary file for `target`, beside it: `.NAME.herd-tmp-PID-RAND`
+/// (see [`prefix`]), with the permissions of any new file (0o666 less the umask), not the
+/// private 0o600 of `tempfile`'s default, since it is renamed onto `target` when complete.
+/// It is removed when the returned value is dropped, unless kept or persisted. Call
+/// [`remove_stale`] first to clear what killed writers of `target` left.
+pub fn create_beside(target: &Path) -> std::io::Result<tempfile::NamedTempFile> {
+    let file_name = target.file_name().ok_or_else(|| {
+        std::io::Error::new(std::io::ErrorKind::InvalidInput, "path has no file name")
+    })?;
+    let prefix = prefix(&file_name.to_string_lossy());
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(&prefix);
+    #[cfg(unix)]
+    builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
+    builder.tempfile_in(directory(target))
+}
+
+/// The pattern of this process's temporary names for `target`
+/// (`dir/.NAME.herd-tmp-PID-*`), for error messages about a temporary file not created.
+pub fn pattern(target: &Path) -> PathBuf {
+    let file_name = target
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    directory(target).join(format!("{}*", prefix(&file_name)))
+}
+
+/// The directory a target lives in (`.` for a bare file name).
+fn directory(target: &Path) -> &Path {
+    match target.parent() {
+        Some(parent) if !parent.as_os_str().is_empty() => parent,
+        _ => Path::new("."),
+    }
+}
+
 /// The target's file name `NAME` when `candidate` is a temporary name
 /// (`.NAME.herd-tmp-PID-RAND`) of any process, else `None`.
 pub fn temporary_target(candidate: &str) -> Option<&str> {
@@ -92,11 +127,7 @@ pub fn remove_stale(target: &Path) -> Vec<PathBuf> {
     let Some(file_name) = target.file_name().map(|n| n.to_string_lossy().into_owned()) else {
         return Vec::new();
     };
-    let dir = match target.parent() {
-        Some(parent) if !parent.as_os_str().is_empty() => parent,
-        _ => Path::new("."),
-    };
-    let Ok(entries) = std::fs::read_dir(dir) else {
+    let Ok(entries) = std::fs::read_dir(directory(target)) else {
         return Vec::new();
     };
     let own = std::process::id();

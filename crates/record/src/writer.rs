@@ -101,18 +101,16 @@ impl DemoWriter {
         meta: &DemoMeta,
         settings: &WriteSettings,
     ) -> Result<Self, RecordError> {
-        let file_name = path
-            .file_name()
-            .ok_or_else(|| RecordError::Io {
+        if path.file_name().is_none() {
+            return Err(RecordError::Io {
                 path: path.to_path_buf(),
                 action: "create",
                 source: std::io::Error::new(
                     std::io::ErrorKind::InvalidInput,
                     "path has no file name",
                 ),
-            })?
-            .to_string_lossy()
-            .into_owned();
+            });
+        }
         if let Ok(existing) = std::fs::metadata(path)
             && !existing.is_file()
         {
@@ -125,20 +123,9 @@ impl DemoWriter {
                 ),
             });
         }
-        let dir = match path.parent() {
-            Some(parent) if !parent.as_os_str().is_empty() => parent,
-            _ => Path::new("."),
-        };
         crate::temp::remove_stale_and_say(path);
-        let prefix = crate::temp::prefix(&file_name);
-        let mut builder = tempfile::Builder::new();
-        builder.prefix(&prefix);
-        // The finished file gets the permissions of any new file (0o666 less the umask), not
-        // the temporary file's private 0o600.
-        #[cfg(unix)]
-        builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
-        let file = builder.tempfile_in(dir).map_err(|source| RecordError::Io {
-            path: dir.join(format!("{prefix}*")),
+        let file = crate::temp::create_beside(path).map_err(|source| RecordError::Io {
+            path: crate::temp::pattern(path),
             action: "create",
             source,
         })?;

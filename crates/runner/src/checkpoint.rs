@@ -118,25 +118,9 @@ pub fn write_atomic_with(
         action,
         source,
     };
-    let file_name = path
-        .file_name()
-        .ok_or_else(|| io("writing", std::io::ErrorKind::InvalidInput.into()))?
-        .to_string_lossy()
-        .into_owned();
-    let dir = match path.parent() {
-        Some(parent) if !parent.as_os_str().is_empty() => parent,
-        _ => Path::new("."),
-    };
     herd_record::temp::remove_stale(path);
-    let prefix = herd_record::temp::prefix(&file_name);
-    let mut builder = tempfile::Builder::new();
-    builder.prefix(&prefix);
-    // The finished file gets the permissions of any new file (0o666 less the umask).
-    #[cfg(unix)]
-    builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
     // Removed when dropped, i.e. on every failure below.
-    let tmp = builder
-        .tempfile_in(dir)
+    let tmp = herd_record::temp::create_beside(path)
         .map_err(|e| io("creating its temporary file", e))?
         .into_temp_path();
     writer
