@@ -6,29 +6,14 @@
 //! too, and a state file of the previous format is refused with a clear message. The points
 //! are reached through the test-only `HERD_TEST_PAUSE_AT` hook.
 
-use std::io::{BufRead, BufReader};
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::Path;
 use std::process::{Command, Stdio};
 
-fn xtask() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_xtask"));
-    c.current_dir(workspace());
-    c
-}
-
-fn workspace() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-fn run_ok(args: &[&str]) {
-    let out = xtask().args(args).output().unwrap();
-    assert!(
-        out.status.success(),
-        "{args:?}: {}\n{}",
-        out.status,
-        String::from_utf8_lossy(&out.stderr)
-    );
-}
+use common::{
+    Lines, assert_same_run, csv_without_wall_time, run_ok, wait_or_kill, workspace, xtask,
+};
 
 /// Runs `args` until it pauses at the `n`-th `point`, then SIGKILLs it.
 fn kill_at(args: &[&str], point: &str, n: usize) {
@@ -39,61 +24,15 @@ fn kill_at(args: &[&str], point: &str, n: usize) {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let stderr = BufReader::new(child.stderr.take().unwrap());
-    let mut seen = Vec::new();
-    for line in stderr.lines() {
-        let line = line.unwrap();
-        if line == format!("herd-test: paused at {point}") {
-            child.kill().unwrap(); // SIGKILL
-            child.wait().unwrap();
-            return;
-        }
-        seen.push(line);
+    let mut stderr = Lines::new(child.stderr.take().unwrap());
+    let paused = format!("herd-test: paused at {point}");
+    if let Err(report) = stderr.wait_until(|line| line == paused) {
+        let _ = child.kill();
+        let status = child.wait().unwrap();
+        panic!("{args:?} ({status}) did not pause at {point}:{n}: {report}");
     }
-    let status = child.wait().unwrap();
-    panic!(
-        "{args:?} ended ({status}) before {point}:{n}:\n{}",
-        seen.join("\n")
-    );
-}
-
-/// `progress.csv` without the wall-time column.
-fn csv_without_wall_time(dir: &Path) -> String {
-    let text = std::fs::read_to_string(dir.join("progress.csv")).unwrap();
-    text.lines()
-        .map(|l| {
-            let mut cells: Vec<&str> = l.split(',').collect();
-            cells.remove(4); // wall_s
-            cells.join(",")
-        })
-        .collect::<Vec<_>>()
-        .join("\n")
-}
-
-fn files(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
-    names
-}
-
-fn assert_same_run(reference: &Path, resumed: &Path) {
-    assert_eq!(files(reference), files(resumed));
-    assert_eq!(
-        csv_without_wall_time(reference),
-        csv_without_wall_time(resumed)
-    );
-    for name in files(reference) {
-        if name.ends_with(".safetensors") || name == "config.toml" {
-            assert!(
-                std::fs::read(reference.join(&name)).unwrap()
-                    == std::fs::read(resumed.join(&name)).unwrap(),
-                "{name} differs after resuming"
-            );
-        }
-    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
 }
 
 /// Kills a run at each point in turn (resuming in between), then lets it finish.
@@ -278,23 +217,17 @@ fn ctrl_c_stops_after_the_cycle_with_exit_130_and_the_resumed_run_is_identical()
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let mut stderr = BufReader::new(child.stderr.take().unwrap());
-    let mut line = String::new();
-    while !line.contains("herd-test: paused at cycle") {
-        line.clear();
-        assert!(
-            stderr.read_line(&mut line).unwrap() > 0,
-            "the run ended before pausing"
-        );
-    }
+    let mut stderr = Lines::new(child.stderr.take().unwrap());
+    let stdout = Lines::new(child.stdout.take().unwrap());
+    stderr.expect(&mut child, "herd-test: paused at cycle");
     let sigint = Command::new("kill")
         .args(["-INT", &child.id().to_string()])
         .status()
         .unwrap();
     assert!(sigint.success());
-    let out = child.wait_with_output().unwrap();
-    assert_eq!(out.status.code(), Some(130));
-    let stdout = String::from_utf8_lossy(&out.stdout);
+    let status = wait_or_kill(&mut child, "Ctrl-C did not stop the run");
+    assert_eq!(status.code(), Some(130));
+    let stdout = stdout.rest();
     let command = format!("cargo xtask train --resume {}", stopped.display());
     assert!(stdout.contains(&command), "{stdout}");
     run_ok(&["train", "--resume", stopped.to_str().unwrap()]);
@@ -369,5 +302,67 @@ fn td3_resumes_bit_exactly_after_kills_and_old_state_files_are_refused() {
     assert_eq!(
         std::fs::read(killed.join("config.toml")).unwrap(),
         std::fs::read(reference.join("config.toml")).unwrap()
+    );
+}
+
+/// A run written before the config structs became the libraries' (herd-learner's and
+/// herd-buffers' settings read with their `serde` feature):
+/// `tests/data/run_before_library_settings/` holds the state, checkpoint, config and demo file
+/// of one epoch of its `drive.toml` (every `[her]` and `[demos.*]` table set) as that code
+/// wrote them, and in `expected/` what it wrote at the end of a fresh two-epoch run. Today's code loads the checkpoint and resumes the state to the same bits.
+#[test]
+fn a_run_written_by_the_previous_config_code_resumes_to_the_same_bits() {
+    let data = workspace().join("xtask/tests/data/run_before_library_settings");
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::create_dir(tmp.path().join("run")).unwrap();
+    for name in [
+        "state.herd",
+        "config.toml",
+        "progress.csv",
+        "latest.safetensors",
+    ] {
+        std::fs::copy(
+            data.join("run").join(name),
+            tmp.path().join("run").join(name),
+        )
+        .unwrap();
+    }
+    std::fs::copy(
+        data.join("drive_demos.mcap"),
+        tmp.path().join("drive_demos.mcap"),
+    )
+    .unwrap();
+    let old = herd_runner::checkpoint::load(&tmp.path().join("run/latest.safetensors")).unwrap();
+    let herd_runner::config::EnvConfig::Driving { max_steps } = old.config.env else {
+        panic!("{:?}", old.config.env)
+    };
+    assert_eq!(max_steps, 20);
+    let demos = old.config.demos.as_ref().unwrap();
+    assert_eq!(demos.supervised_critic.unwrap().runner.xi_episodes, 3);
+    assert_eq!(demos.integrated_replay.unwrap().library.demo, 0.3);
+    assert_eq!(old.config.her.relabel_only_if_object_moved, Some(0.01));
+
+    let out = Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .current_dir(tmp.path())
+        .args(["train", "--resume", "run", "--epochs", "2"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let resumed =
+        herd_runner::checkpoint::load(&tmp.path().join("run/latest.safetensors")).unwrap();
+    let expected =
+        herd_runner::checkpoint::load(&data.join("expected/latest.safetensors")).unwrap();
+    assert!(
+        resumed.tensors == expected.tensors,
+        "the resumed run's tensors differ"
+    );
+    assert_eq!(
+        csv_without_wall_time(&tmp.path().join("run")),
+        csv_without_wall_time(&data.join("expected"))
     );
 }

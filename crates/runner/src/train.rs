@@ -7,7 +7,6 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
-use herd_buffers::{GoalStrategy, HerConfig};
 use herd_core::Env;
 use serde::Serialize;
 
@@ -15,7 +14,7 @@ use crate::RunError;
 use crate::agent::Explorer;
 use crate::checkpoint::{self, FileWriter};
 use crate::collective::{Collective, SingleProcess};
-use crate::config::{Strategy, TrainConfig};
+use crate::config::TrainConfig;
 use crate::envs::{RunEnv, WORKER_SEED_STRIDE};
 use crate::rollout::Rollouts;
 use crate::trainer::Trainer;
@@ -99,19 +98,6 @@ pub struct TrainSummary {
     pub run_dir: PathBuf,
 }
 
-pub(crate) fn her_config(config: &TrainConfig) -> HerConfig {
-    HerConfig {
-        strategy: match config.her.strategy {
-            Strategy::Future => GoalStrategy::Future,
-            Strategy::Final => GoalStrategy::Final,
-            Strategy::Episode => GoalStrategy::Episode,
-            Strategy::None => GoalStrategy::None,
-        },
-        replay_k: config.her.replay_k,
-        relabel_only_if_object_moved: config.her.relabel_only_if_moved,
-    }
-}
-
 /// Builds `n` environments with the reference worker seeds `base + stride · rank`.
 pub(crate) fn build_rollouts(
     config: &TrainConfig,
@@ -145,7 +131,7 @@ const RUN_FILES: [&str; 5] = [
 
 /// Whether `name` is a file a run writes.
 fn is_run_file(name: &str) -> bool {
-    let base = name.strip_suffix(".tmp").unwrap_or(name);
+    let base = herd_record::temp::temporary_target(name).unwrap_or(name);
     RUN_FILES.contains(&base)
         || (base.starts_with("epoch_") && base.ends_with(".safetensors"))
         || (base.starts_with("state") && base.ends_with(".herd"))
@@ -159,7 +145,8 @@ fn run_files(run_dir: &Path) -> Result<Vec<PathBuf>, RunError> {
         Err(e) => {
             return Err(RunError::Io {
                 path: run_dir.to_path_buf(),
-                message: e.to_string(),
+                action: "listing the run directory",
+                source: e,
             });
         }
     };
@@ -217,15 +204,17 @@ pub fn train_workers(
                 });
             }
             for file in &existing {
-                std::fs::remove_file(file).map_err(|e| RunError::Io {
+                std::fs::remove_file(file).map_err(|source| RunError::Io {
                     path: file.clone(),
-                    message: e.to_string(),
+                    action: "removing it (--overwrite)",
+                    source,
                 })?;
             }
         }
-        std::fs::create_dir_all(run_dir).map_err(|e| RunError::Io {
+        std::fs::create_dir_all(run_dir).map_err(|source| RunError::Io {
             path: run_dir.to_path_buf(),
-            message: e.to_string(),
+            action: "creating the run directory",
+            source,
         })?;
         checkpoint::write_atomic_with(
             &run_dir.join("config.toml"),
