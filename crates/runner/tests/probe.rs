@@ -97,8 +97,7 @@ fn probe_figures_are_consistent_repeatable_and_refuse_foreign_demos() {
     let foreign = dir.path().join("soft.mcap");
     demo_file(&foreign, &soft, 2);
     let err = probe_q_filter(&ckpt, Some(&foreign), 3, 0)
-        .err()
-        .expect("foreign demos are refused")
+        .expect_err("foreign demos are refused")
         .to_string();
     assert!(
         err.contains(&foreign.display().to_string()),
