@@ -846,16 +846,14 @@ impl Ddpg {
         }
     }
 
-    /// Deterministic actions for `rows` rows (row-major observations and goals); writes
-    /// row-major actions to `actions` and, if given, `Q(s, π(s))` per row to `q_values`.
-    pub fn act(
+    /// The acting workspace's input matrix (taken out of it; put it back after use), grown to
+    /// `rows` if needed, with the normalised observations and goals in its first columns.
+    fn normalised_act_inputs(
         &mut self,
         observations: &[f32],
         goals: &[f32],
         rows: usize,
-        actions: &mut [f32],
-        q_values: Option<&mut [f32]>,
-    ) {
+    ) -> Vec<f32> {
         let c = &self.config;
         let input = c.observation_dim + c.goal_dim;
         let width = input + c.action_dim;
@@ -876,6 +874,23 @@ impl Ddpg {
             rows,
             &mut x[..rows * input],
         );
+        x
+    }
+
+    /// Deterministic actions for `rows` rows (row-major observations and goals); writes
+    /// row-major actions to `actions` and, if given, `Q(s, π(s))` per row to `q_values`.
+    pub fn act(
+        &mut self,
+        observations: &[f32],
+        goals: &[f32],
+        rows: usize,
+        actions: &mut [f32],
+        q_values: Option<&mut [f32]>,
+    ) {
+        let mut x = self.normalised_act_inputs(observations, goals, rows);
+        let c = &self.config;
+        let input = c.observation_dim + c.goal_dim;
+        let width = input + c.action_dim;
         let pi = self.actor.forward(
             &x[..rows * input],
             rows,
@@ -917,26 +932,10 @@ impl Ddpg {
         rows: usize,
         q_values: &mut [f32],
     ) {
+        let mut x = self.normalised_act_inputs(observations, goals, rows);
         let c = &self.config;
         let input = c.observation_dim + c.goal_dim;
         let width = input + c.action_dim;
-        if rows > self.act_ws.capacity {
-            self.act_ws = ActWorkspace {
-                x: vec![0.0; rows * width],
-                actor_cache: self.actor.cache(rows),
-                critic_cache: self.critics[0].net.cache(rows),
-                capacity: rows,
-            };
-        }
-        let mut x = std::mem::take(&mut self.act_ws.x);
-        normalise_inputs(
-            &self.obs_norm,
-            &self.goal_norm,
-            observations,
-            goals,
-            rows,
-            &mut x[..rows * input],
-        );
         let act = c.action_dim;
         for k in 0..act {
             for r in 0..rows {

@@ -76,6 +76,24 @@ impl DrivingStyle {
     }
 }
 
+/// The learner of a loaded checkpoint, sized for `spec`, with the checkpoint's weights and
+/// normalisers; a tensor that does not fit is an error naming `path`.
+pub(crate) fn policy_of(
+    ckpt: &checkpoint::Checkpoint,
+    path: &Path,
+    spec: &herd_core::EnvSpec,
+) -> Result<Agent, RunError> {
+    let config = &ckpt.config;
+    let mut agent = Agent::new(&config.algo, spec, config.training.batch_size, 1, 0)?;
+    agent
+        .import_tensors(&ckpt.tensors)
+        .map_err(|e| RunError::Checkpoint {
+            file: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+    Ok(agent)
+}
+
 /// Runs `episodes` deterministic episodes of the checkpoint's policy; episode `k` starts from
 /// a reset with [`episode_seed`]`(seed, k)` (herd-demos' splitmix64 mix, the seeds demo
 /// generation uses).
@@ -102,13 +120,7 @@ pub fn evaluate_and_record(
     let n_envs = episodes.clamp(1, 10);
     let mut rollouts = build_rollouts(config, n_envs, seed)?;
     let spec = rollouts.spec().clone();
-    let mut agent = Agent::new(&config.algo, &spec, config.training.batch_size, 1, 0)?;
-    agent
-        .import_tensors(&ckpt.tensors)
-        .map_err(|e| RunError::Checkpoint {
-            file: checkpoint_path.to_path_buf(),
-            message: e.to_string(),
-        })?;
+    let mut agent = policy_of(&ckpt, checkpoint_path, &spec)?;
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let (mut success, mut ret, mut steps, mut done) = (0.0f64, 0.0f64, 0u64, 0usize);
     let driving = matches!(config.env, crate::config::EnvConfig::Driving { .. });

@@ -19,7 +19,6 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
-use crate::agent::Agent;
 use crate::checkpoint;
 use crate::config::DemoSettings;
 use crate::demos::Demos;
@@ -127,13 +126,7 @@ pub fn probe_q_filter(
     let mut rollouts = build_rollouts(config, 2 * STATES_PER_ROUND, seed)?;
     let spec = rollouts.spec().clone();
     let demos = Demos::load(&settings, &config.env, &spec)?;
-    let mut agent = Agent::new(&config.algo, &spec, config.training.batch_size, 1, 0)?;
-    agent
-        .import_tensors(&ckpt.tensors)
-        .map_err(|e| RunError::Checkpoint {
-            file: checkpoint_path.to_path_buf(),
-            message: e.to_string(),
-        })?;
+    let mut agent = crate::eval::policy_of(&ckpt, checkpoint_path, &spec)?;
     let (obs_dim, goal_dim) = (spec.observation_dim, spec.goal_dim);
     let act_dim = spec.action.slice_len();
     let usable: Vec<usize> = (0..demos.episodes.len())
