@@ -212,7 +212,14 @@ fn run_scenario(mpi: &mut MpiCollective, scenario: &str, out: &Path) -> Result<(
             } else {
                 Ok(())
             };
-            mpi.agree(outcome).map_err(|e| e.to_string())?;
+            if let Err(e) = mpi.agree(outcome) {
+                // Each rank reports before any exits: mpirun ends the job at the first
+                // non-zero exit, which could kill the other rank before it prints (seen on a
+                // loaded machine).
+                report(&format!("rank {rank}: {e}"));
+                mpi.barrier();
+                return Err("stopped after the failure was agreed".into());
+            }
             return Err("agree returned Ok although rank 1 failed".into());
         }
         "die" => {
@@ -227,6 +234,13 @@ fn run_scenario(mpi: &mut MpiCollective, scenario: &str, out: &Path) -> Result<(
         other => return Err(format!("unknown scenario {other}")),
     }
     Ok(())
+}
+
+/// Writes `line` to stderr in one write, so that mpirun does not interleave the ranks' lines
+/// mid-line (`eprintln!` may write a formatted line in several pieces).
+fn report(line: &str) {
+    use std::io::Write;
+    let _ = std::io::stderr().write_all(format!("{line}\n").as_bytes());
 }
 
 // ---------------------------------------------------------------------------------------
@@ -402,7 +416,7 @@ fn main() -> ExitCode {
         return match worker(&scenario, &out) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {
-                eprintln!("{e}");
+                report(&e);
                 ExitCode::FAILURE
             }
         };
