@@ -96,13 +96,30 @@ fn alive(pid: u32) -> bool {
         // SAFETY: signal 0 only checks that `pid` names a process we could signal; nothing
         // is sent and no memory is touched.
         let result = unsafe { libc::kill(pid, 0) };
-        result == 0 || std::io::Error::last_os_error().raw_os_error() != Some(libc::ESRCH)
+        if result != 0 {
+            return std::io::Error::last_os_error().raw_os_error() != Some(libc::ESRCH);
+        }
+        // A killed writer whose parent has not reaped it yet still answers signal 0 but can
+        // write nothing: a zombie counts as gone (Linux's /proc; elsewhere, alive).
+        !zombie(pid)
     }
     #[cfg(not(unix))]
     {
         let _ = pid;
         true
     }
+}
+
+/// Whether `pid` is a zombie (exited, not yet reaped), read from `/proc/PID/stat` on Linux.
+#[cfg(unix)]
+fn zombie(pid: libc::pid_t) -> bool {
+    let Ok(stat) = std::fs::read_to_string(format!("/proc/{pid}/stat")) else {
+        return false;
+    };
+    // After the command in parentheses comes the state letter.
+    stat.rsplit_once(')')
+        .and_then(|(_, rest)| rest.split_whitespace().next())
+        .is_some_and(|state| state == "Z" || state == "X")
 }
 
 /// Whether the file belongs to the current user.
@@ -218,5 +235,23 @@ mod tests {
         for path in [&running, &other_target, &unrelated] {
             assert!(path.exists(), "{} was removed", path.display());
         }
+    }
+
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn an_exited_unreaped_writer_counts_as_gone() {
+        let mut child = std::process::Command::new("true").spawn().unwrap();
+        let pid = child.id();
+        // Not waited for yet: the process is a zombie once it has exited.
+        let start = std::time::Instant::now();
+        while alive(pid) {
+            assert!(
+                start.elapsed() < std::time::Duration::from_secs(10),
+                "an exited child still counts as alive"
+            );
+            std::thread::sleep(std::time::Duration::from_millis(10));
+        }
+        child.wait().unwrap();
+        assert!(alive(std::process::id()));
     }
 }
