@@ -142,6 +142,10 @@ pub fn probe_q_filter(
     let mut sums = Sums::default();
     let mut gamma = 0.0f32;
     let mut done = 0usize;
+    // The critic's view of a round's states, filled before its rollouts (row-major).
+    let (mut obs, mut goals, mut demo_actions) = (Vec::new(), Vec::new(), Vec::new());
+    let mut pi = vec![0.0f32; STATES_PER_ROUND * act_dim];
+    let (mut q_demo, mut q_pi) = ([0.0f32; STATES_PER_ROUND], [0.0f32; STATES_PER_ROUND]);
     while done < states {
         let n = STATES_PER_ROUND.min(states - done);
         let mut picks = Vec::with_capacity(n);
@@ -162,6 +166,22 @@ pub fn probe_q_filter(
             }
             picks.push((i, t));
         }
+        // What the filter would decide, for all the round's states at once (and a DQN
+        // checkpoint refused before any rollout).
+        obs.clear();
+        goals.clear();
+        demo_actions.clear();
+        for &(i, t) in &picks {
+            let e = &demos.episodes[i];
+            obs.extend_from_slice(e.observation(t));
+            goals.extend_from_slice(e.desired_goal(t));
+            demo_actions.extend_from_slice(e.action(t));
+        }
+        debug_assert_eq!((obs.len(), goals.len()), (n * obs_dim, n * goal_dim));
+        gamma = agent
+            .q_values(&obs, &goals, &demo_actions, n, &mut q_demo)
+            .ok_or_else(|| refuse("the Q-filter probe needs a DDPG or TD3 checkpoint".into()))?;
+        agent.act(&obs, &goals, n, &mut pi, Some(&mut q_pi));
         // The round needs a start per environment: pad with copies of the last pair.
         while starts.len() < 2 * STATES_PER_ROUND {
             let pad = starts[starts.len() - 2].clone();
@@ -188,21 +208,9 @@ pub fn probe_q_filter(
                     ),
                 });
             }
-            let obs = e.observation(t);
-            let goal = e.desired_goal(t);
-            debug_assert_eq!((obs.len(), goal.len()), (obs_dim, goal_dim));
-            let mut q_demo = [0.0f32];
-            gamma = agent
-                .q_values(obs, goal, e.action(t), 1, &mut q_demo)
-                .ok_or_else(|| {
-                    refuse("the Q-filter probe needs a DDPG or TD3 checkpoint".into())
-                })?;
-            let mut pi = vec![0.0f32; act_dim];
-            let mut q_pi = [0.0f32];
-            agent.act(obs, goal, 1, &mut pi, Some(&mut q_pi));
             let v_pi = discounted(&from_s.rewards, gamma);
             let q_e = e.rewards[t] as f64 + gamma as f64 * discounted(&after_demo.rewards, gamma);
-            sums.add(q_demo[0] as f64, q_pi[0] as f64, q_e, v_pi);
+            sums.add(q_demo[k] as f64, q_pi[k] as f64, q_e, v_pi);
             sums.policy_success += from_s.success() as u8 as f64;
             sums.demo_success += after_demo.success() as u8 as f64;
         }
