@@ -1,5 +1,7 @@
 //! Prints the environment throughput of every task (release build recommended):
-//! `cargo run --release -p herd-sim --example speed [steps]`.
+//! `cargo run --release -p herd-sim --example speed [steps]`. `HERD_SIM_ITERATIONS`,
+//! `HERD_SIM_PGS` and `HERD_SIM_AVOID_COLLISIONS` (`true` / `false`) override the solver
+//! iterations and the controller's collision rows.
 
 use herd_sim::{ArmEnvConfig, bench};
 
@@ -14,6 +16,9 @@ fn main() {
     }
     if let Ok(i) = std::env::var("HERD_SIM_PGS") {
         config.physics.pgs_iterations = i.parse().expect("pgs iterations");
+    }
+    if let Ok(v) = std::env::var("HERD_SIM_AVOID_COLLISIONS") {
+        config.control.avoid_collisions = v.parse().expect("true or false");
     }
     for b in bench::bench_all(&config, steps).expect("bench") {
         println!(

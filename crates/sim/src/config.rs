@@ -186,6 +186,18 @@ impl ArmEnvConfig {
                 format!("{w:?} vs {x:?}"),
             ));
         }
+        let margin = self.control.collision_margin;
+        if !(margin.is_finite() && margin >= 0.0) {
+            return Err(bad("control.collision_margin", ">= 0", margin));
+        }
+        let influence = self.control.collision_influence;
+        if !(influence.is_finite() && influence > margin && influence <= 0.5) {
+            return Err(bad(
+                "control.collision_influence",
+                "> collision_margin and <= 0.5 m",
+                influence,
+            ));
+        }
         Ok(())
     }
 }
@@ -465,6 +477,17 @@ pub struct ControlConfig {
     /// joint limits out of the way (every measured run at 1.0 m/s or more), with an arm faster
     /// than a Panda.
     pub joint_speed_scale: f64,
+    /// Keep the arm's links off the table and off each other in the Cartesian controller: each
+    /// QP step gets a velocity-damper row for every pair of collision shapes closer than
+    /// `collision_influence` (parry3d distances at the commanded posture; `docs/arm.md`).
+    /// Default true. Inside every task's workspace no row binds (the closest pair, link 6 and
+    /// the hand, stays 47 mm apart), so the tasks step exactly as without them; they act when a
+    /// wider workspace lets the hand be driven into the table or the robot's base.
+    pub avoid_collisions: bool,
+    /// Distance the collision rows keep between two shapes (m). Default 0.01.
+    pub collision_margin: f64,
+    /// Distance below which a pair of shapes gets a collision row (m). Default 0.05.
+    pub collision_influence: f64,
 }
 
 impl Default for ControlConfig {
@@ -479,6 +502,9 @@ impl Default for ControlConfig {
             slide_home: [0.4, 0.0, 0.43],
             tool_yaw: 0.0,
             joint_speed_scale: 1.0,
+            avoid_collisions: true,
+            collision_margin: 0.01,
+            collision_influence: 0.05,
         }
     }
 }

@@ -2,7 +2,9 @@
 
 use herd_core::{ActionSpace, Env, EnvSpec, GoalObs, GoalReward, Info, RewardKind, Step};
 use herd_kinematics::vec3::{norm, sub};
-use herd_kinematics::{Chain, IkSettings, IkSolver, IkTarget, JointLimit};
+use herd_kinematics::{Chain, IkConstraint, IkSettings, IkSolver, IkTarget, JointLimit};
+
+use crate::avoid::{Clearance, CollisionModel};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -47,6 +49,8 @@ pub struct ArmEnv {
     spec: EnvSpec,
     world: World,
     ik: IkSolver,
+    /// The links' collision shapes for the controller's collision rows.
+    collisions: CollisionModel,
     limits: Vec<JointLimit>,
     /// Bincode of the physics world with the arm at its home posture and the objects parked.
     home_physics: Vec<u8>,
@@ -92,6 +96,8 @@ impl ArmEnv {
             rest_posture: Some(rest.clone()),
             // The QP bounds each joint's step by velocity · dt: scaling dt scales the limits.
             dt: config.physics.control_period * config.control.joint_speed_scale,
+            safety_distance: config.control.collision_margin,
+            influence_distance: config.control.collision_influence,
             ..IkSettings::default()
         };
         let mut ik = IkSolver::new(chain, settings);
@@ -177,11 +183,13 @@ impl ArmEnv {
             diverged: false,
             last_obs: Default::default(),
         };
+        let collisions = CollisionModel::new(ik.chain(), &world, base);
         let mut env = ArmEnv {
             config,
             spec,
             world,
             ik,
+            collisions,
             limits,
             home_physics,
             home_posture,
@@ -192,6 +200,29 @@ impl ArmEnv {
         };
         env.reset(Some(0));
         Ok(env)
+    }
+
+    /// The closest pair of collision shapes the controller watches (links of the arm that are
+    /// not neighbours, and each moving link against the table) at the commanded posture, with
+    /// its signed distance; `None` for a robot without collision shapes. The same pairs and
+    /// shapes as the collision rows (`control.avoid_collisions`), measured whether or not
+    /// they are on.
+    pub fn collision_clearance(&mut self) -> Option<Clearance> {
+        self.collisions
+            .clearance(self.ik.chain(), &self.state.arm_command)
+    }
+
+    /// [`ArmEnv::collision_clearance`] at arm posture `q` (one value per arm joint, chain
+    /// order), say the measured one of [`ArmEnv::joint_state`].
+    pub fn collision_clearance_at(&mut self, q: &[f64]) -> Result<Option<Clearance>, SimError> {
+        let dof = self.limits.len();
+        if q.len() != dof || q.iter().any(|v| !v.is_finite()) {
+            return Err(SimError::Posture {
+                expected: dof,
+                found: format!("{q:?}"),
+            });
+        }
+        Ok(self.collisions.clearance(self.ik.chain(), q))
     }
 
     /// The config this environment was built from.
@@ -583,7 +614,18 @@ impl ArmEnv {
                 };
                 // One warm-started QP step per control step, from the commanded posture (the
                 // motors plus gravity feed-forward make the measured posture follow it).
-                if let Ok(dq) = self.ik.step(&self.state.arm_command, &ik_target)
+                let constraints: &[IkConstraint] = if control.avoid_collisions {
+                    self.collisions.constraints(
+                        self.ik.chain(),
+                        &self.state.arm_command,
+                        control.collision_influence,
+                    )
+                } else {
+                    &[]
+                };
+                if let Ok(dq) =
+                    self.ik
+                        .step_constrained(&self.state.arm_command, &ik_target, constraints)
                     && dq.iter().all(|v| v.is_finite())
                 {
                     for (q, d) in self.state.arm_command.iter_mut().zip(&dq) {
@@ -744,4 +786,49 @@ pub(crate) fn euler_xyz(q: [f64; 4]) -> [f64; 3] {
     let siny = 2.0 * (w * z + x * y);
     let cosy = 1.0 - 2.0 * (y * y + z * z);
     [sinr.atan2(cosr), sinp.asin(), siny.atan2(cosy)]
+}
+
+#[cfg(test)]
+mod collision_frames {
+    use parry3d::math::Vector;
+
+    use crate::{ArmEnv, ArmEnvConfig};
+
+    /// The shapes are placed from the chain's frames: these must be the frames of the physics
+    /// bodies the shapes were taken from.
+    #[test]
+    fn chain_frames_are_the_bodies_frames() {
+        let env = ArmEnv::new(ArmEnvConfig::default()).unwrap();
+        let chain = env.ik.chain();
+        let mut frames = Vec::new();
+        chain.link_frames_into(&env.world.arm_positions(), &mut frames);
+        let mut checked = 0;
+        for (name, body) in &env.world.arm.link_bodies {
+            let Some(link) = chain.link_index(name) else {
+                continue;
+            };
+            let body = env.world.physics.bodies[*body].position();
+            let frame = crate::avoid::to_parry(&frames[link]);
+            let base = env.base;
+            let t = body.translation;
+            let expected = frame.translation;
+            let moved = [
+                t.x as f64 - base[0],
+                t.y as f64 - base[1],
+                t.z as f64 - base[2],
+            ];
+            for k in 0..3 {
+                assert!(
+                    (moved[k] - expected[k] as f64).abs() < 1e-4,
+                    "{name}: body at {moved:?}, chain frame at {expected:?}"
+                );
+            }
+            for axis in [Vector::X, Vector::Y, Vector::Z] {
+                let gap = (body.rotation * axis - frame.rotation * axis).length();
+                assert!(gap < 1e-4, "{name}: axis {axis:?} turned {gap} apart");
+            }
+            checked += 1;
+        }
+        assert!(checked >= 8, "only {checked} links checked");
+    }
 }

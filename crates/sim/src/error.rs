@@ -99,6 +99,14 @@ pub enum SimError {
         /// The length of the action given.
         found: usize,
     },
+    /// An arm posture of the wrong length or with a non-finite value.
+    #[error("posture: expected {expected} finite joint values, found {found}")]
+    Posture {
+        /// The chain's number of joints.
+        expected: usize,
+        /// The values given.
+        found: String,
+    },
     /// A snapshot that does not fit this environment or cannot be decoded.
     #[error("snapshot: {0}")]
     Snapshot(String),

@@ -116,6 +116,18 @@
 //! (`tests/self_collision.rs`, measured with parry3d on the scene's shapes). Contacts are
 //! soft: the motors' 100 N m can press a 15 g finger up to about 1 cm into the base.
 //!
+//! ## Collision-aware IK
+//! The Cartesian controller keeps the links off the table and off each other in its QP
+//! (`control.avoid_collisions`, default on): every control step the links' collision shapes
+//! are placed at the commanded posture, each pair of non-neighbouring links (and each moving
+//! link and the table) closer than `control.collision_influence` (5 cm) is measured with
+//! parry3d, and becomes a velocity-damper row that keeps it `control.collision_margin` (1 cm)
+//! apart (`docs/arm.md`). Inside the tasks' workspace no row binds, so the tasks step to the
+//! same bits with and without them (`tests/collision_ik.rs`); driven into the table or the
+//! base from a wider workspace, the hand stops at the margin where without the rows the
+//! commanded posture goes 32–39 mm in. [`ArmEnv::collision_clearance`] reports the closest
+//! pair. The fingers are not watched (they must touch the table and the blocks).
+//!
 //! ## Limitations
 //! URDF joint efforts are not used: every arm motor has one torque cap (100 N m).
 //! A hand pressing a block onto the table can push it in transiently by up to ~2 cm (never
@@ -136,6 +148,7 @@
 #[doc = include_str!("../README.md")]
 pub struct ReadmeDoctests;
 
+mod avoid;
 #[cfg(feature = "bench")]
 pub mod bench;
 mod config;
@@ -152,6 +165,7 @@ mod task;
 mod vec_env;
 mod world;
 
+pub use avoid::Clearance;
 pub use config::{
     ActionMode, ArmEnvConfig, ControlConfig, GainsConfig, ObjectsConfig, PANDA_URDF,
     PANDA_URDF_LABEL, PhysicsConfig, RewardConfig, RobotConfig, UrdfSource,
