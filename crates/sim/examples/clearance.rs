@@ -6,7 +6,9 @@
 //! (`control.avoid_collisions`, the default) and off. Prints, per task and setting, the
 //! smallest clearance met at any step (the closest pair of watched shapes at the commanded
 //! posture, `ArmEnv::collision_clearance`) and whether the two settings stepped to the same
-//! observations: they do as long as no pair comes within `control.collision_influence`.
+//! observations: they do as long as no row binds. Also prints the first step at which the
+//! episodes differ from the same ones without self-collision in the physics
+//! (`physics.self_collision = false`).
 //! `docs/arm.md` records the figures.
 
 use herd_core::Env;
@@ -16,12 +18,13 @@ use rand_chacha::ChaCha8Rng;
 
 /// Steps `episodes` random-action episodes; returns the closest clearance seen and every
 /// observation, in order.
-fn run(task: Task, avoid: bool, episodes: u64) -> (Clearance, Vec<Vec<f32>>) {
+fn run(task: Task, avoid: bool, self_collision: bool, episodes: u64) -> (Clearance, Vec<Vec<f32>>) {
     let mut config = ArmEnvConfig {
         task,
         ..ArmEnvConfig::default()
     };
     config.control.avoid_collisions = avoid;
+    config.physics.self_collision = self_collision;
     let mut env = ArmEnv::new(config).expect("task config");
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let mut closest: Option<Clearance> = None;
@@ -48,6 +51,14 @@ fn main() {
         .map(|s| s.parse().expect("episodes"))
         .unwrap_or(20);
     println!("{episodes} random-action episodes per task (seeds 0..{episodes})");
+    let steps_of = |task: Task| {
+        ArmEnv::new(ArmEnvConfig {
+            task,
+            ..ArmEnvConfig::default()
+        })
+        .expect("task config")
+        .max_episode_steps()
+    };
     for task in [
         Task::Reach,
         Task::Push,
@@ -55,8 +66,18 @@ fn main() {
         Task::PickPlace,
         Task::Stack,
     ] {
-        let (on, on_obs) = run(task, true, episodes);
-        let (off, off_obs) = run(task, false, episodes);
+        let steps = steps_of(task);
+        let (on, on_obs) = run(task, true, true, episodes);
+        let (off, off_obs) = run(task, false, true, episodes);
+        let (_, apart_obs) = run(task, true, false, episodes);
+        let first_difference = on_obs
+            .iter()
+            .zip(&apart_obs)
+            .position(|(a, b)| a != b)
+            .map_or_else(
+                || "none".to_string(),
+                |i| format!("step {} of episode {}", i % steps, i / steps),
+            );
         println!(
             "{:<14} closest with rows {:>6.1} mm ({} / {}), without {:>6.1} mm ({} / {}); same steps: {}",
             task.name(),
@@ -67,6 +88,10 @@ fn main() {
             off.link,
             off.other,
             on_obs == off_obs
+        );
+        println!(
+            "{:<14} without self-collision: first different step: {first_difference}",
+            ""
         );
     }
 }
