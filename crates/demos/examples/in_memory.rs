@@ -15,13 +15,7 @@ fn main() -> Result<(), herd_demos::DemoError> {
         record_scene: false,
         ..DemoOptions::default()
     };
-    for task in [
-        Task::Reach,
-        Task::Push,
-        Task::Slide,
-        Task::PickPlace,
-        Task::Stack,
-    ] {
+    for task in Task::ALL {
         let config = ArmEnvConfig::for_task(task);
         let demos = generate(&config, n, 0, &options, threads, None)?;
         let steps: usize = demos.episodes.iter().map(|e| e.len()).sum();

@@ -59,13 +59,7 @@ fn main() {
         .expect("task config")
         .max_episode_steps()
     };
-    for task in [
-        Task::Reach,
-        Task::Push,
-        Task::Slide,
-        Task::PickPlace,
-        Task::Stack,
-    ] {
+    for task in Task::ALL {
         let steps = steps_of(task);
         let (on, on_obs) = run(task, true, true, episodes);
         let (off, off_obs) = run(task, false, true, episodes);
