@@ -60,6 +60,12 @@ pub struct DemoSettings {
     /// achieved goal as the goal \[0\]; in [0, 1]. Needs demo seeds (MCAP files from `gen-demos`).
     #[serde(default)]
     pub reset_fraction: f32,
+    /// The part of each demo the reset states are drawn from, as fractions of its length: a
+    /// reset replays a demo for `t` steps with `t` uniform in `[lo · T, hi · T)` \[`[0, 1]`,
+    /// the whole demo\]; `0 <= lo < hi <= 1`. `[0.5, 1]` starts only in the second half (for
+    /// Stack, the second block).
+    #[serde(default = "whole_demo")]
+    pub reset_window: [f32; 2],
     /// Zuo et al.'s supervised margin loss on the critic; absent = none.
     #[serde(default)]
     pub supervised_critic: Option<SupervisedCriticSettings>,
@@ -67,6 +73,11 @@ pub struct DemoSettings {
     /// fixed proportions) in place of the plain replay + N_D demo rows; absent = none.
     #[serde(default)]
     pub integrated_replay: Option<IntegratedReplaySettings>,
+}
+
+/// The default `demos.reset_window`: reset states from anywhere in a demo.
+fn whole_demo() -> [f32; 2] {
+    [0.0, 1.0]
 }
 
 /// Zuo et al.'s integrated replay: each batch takes `replay`, `demo` and `good` fractions of
@@ -745,6 +756,14 @@ impl TrainConfig {
                 );
             }
             real("demos.reset_fraction", d.reset_fraction, 0.0, 1.0, false)?;
+            let [lo, hi] = d.reset_window;
+            if !(lo.is_finite() && hi.is_finite() && 0.0 <= lo && lo < hi && hi <= 1.0) {
+                return fail(
+                    "demos.reset_window",
+                    format!("{:?}", d.reset_window),
+                    "must be [lo, hi] with 0 <= lo < hi <= 1".into(),
+                );
+            }
             if let Some(bc) = &d.behaviour_cloning {
                 real(
                     "demos.behaviour_cloning.lambda1",

@@ -149,13 +149,20 @@ impl Demos {
     ///
     /// A demo start replays demo `i` from its seed for `t` steps (`t` uniform in `0..T`) and
     /// sets that demo's final achieved goal as the goal.
-    pub fn draw_start(&self, fraction: f32, rng: &mut ChaCha8Rng) -> Start {
+    /// `window` (`demos.reset_window`) narrows `t` to `[lo · T, hi · T)`, at least one step.
+    pub fn draw_start(&self, fraction: f32, window: [f32; 2], rng: &mut ChaCha8Rng) -> Start {
         if fraction <= 0.0 || rng.random::<f32>() >= fraction {
             return Start::Fresh;
         }
         let i = rng.random_range(0..self.episodes.len());
         let e = &self.episodes[i];
-        let t = rng.random_range(0..e.len());
+        let len = e.len();
+        if len == 0 {
+            return Start::Fresh;
+        }
+        let first = ((window[0] as f64 * len as f64).floor() as usize).min(len - 1);
+        let end = ((window[1] as f64 * len as f64).ceil() as usize).clamp(first + 1, len);
+        let t = rng.random_range(first..end);
         Start::Demo {
             seed: self.seeds[i].expect("checked at load"),
             actions: e.actions[..t * e.action_dim].to_vec(),

@@ -108,6 +108,7 @@ pub fn probe_q_filter(
             demo_batch_size: None,
             behaviour_cloning: None,
             reset_fraction: 0.0,
+            reset_window: [0.0, 1.0],
             supervised_critic: None,
             integrated_replay: None,
         },
@@ -123,6 +124,7 @@ pub fn probe_q_filter(
     // Every episode may be drawn; the seeds are needed for the replays.
     settings.n_demos = None;
     settings.reset_fraction = 1.0;
+    settings.reset_window = [0.0, 1.0];
     let mut rollouts = build_rollouts(config, 2 * STATES_PER_ROUND, seed)?;
     let spec = rollouts.spec().clone();
     let demos = Demos::load(&settings, &config.env, &spec)?;

@@ -86,3 +86,57 @@ fn demos_recorded_with_another_robot_are_refused_naming_both_hashes() {
         "{error}"
     );
 }
+
+/// `demos.reset_window` narrows where in a demo the reset states are drawn: with `[0.5, 1]`
+/// every drawn start replays at least half of its demo, and the default window draws from
+/// the first step on.
+#[test]
+fn reset_states_come_from_the_reset_window() {
+    use herd_runner::rollout::Start;
+    use rand::SeedableRng;
+    let arm = ArmEnvConfig::for_task(Task::PickPlace);
+    let options = DemoOptions {
+        record_scene: false,
+        ..Default::default()
+    };
+    let generated = generate(&arm, 3, 11, &options, 1, None).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("pick.mcap");
+    write_demo_file(&path, &arm, 11, &options, &generated).unwrap();
+    let spec = ArmEnv::new(arm.clone()).unwrap().spec().clone();
+    let settings: DemoSettings = toml::from_str(&format!("file = {path:?}")).unwrap();
+    assert_eq!(settings.reset_window, [0.0, 1.0]);
+    let demos = Demos::load(&settings, &EnvConfig::Arm(arm), &spec).unwrap();
+    let steps = demos.episodes[0].len();
+    let action_dim = match spec.action {
+        herd_core::ActionSpace::Continuous { dim, .. } => dim,
+        herd_core::ActionSpace::Discrete { .. } => unreachable!("the arm's actions are continuous"),
+    };
+    let replayed = |window: [f32; 2]| {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        (0..400)
+            .map(|_| match demos.draw_start(1.0, window, &mut rng) {
+                Start::Demo { actions, .. } => actions.len() / action_dim,
+                other => panic!("{other:?}"),
+            })
+            .collect::<Vec<usize>>()
+    };
+    let second_half = replayed([0.5, 1.0]);
+    assert!(
+        second_half.iter().all(|&t| t >= steps / 2 && t < steps),
+        "{second_half:?}"
+    );
+    assert!(second_half.contains(&(steps / 2)) && second_half.contains(&(steps - 1)));
+    let whole = replayed([0.0, 1.0]);
+    assert!(whole.contains(&0) && whole.iter().any(|&t| t < steps / 2));
+    // The window is checked where the config is.
+    let err = herd_runner::config::TrainConfig::from_toml(
+        &format!(
+            "[env]\nkind = \"arm\"\n[algo]\nkind = \"ddpg\"\n[demos]\nfile = {path:?}\nreset_window = [0.6, 0.4]\n"
+        ),
+        std::path::Path::new("window.toml"),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(err.contains("reset_window"), "{err}");
+}

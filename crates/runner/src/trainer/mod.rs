@@ -439,7 +439,7 @@ impl Trainer {
         };
         let starts: Vec<Start> = match &self.demos {
             Some((s, d)) if s.reset_fraction > 0.0 => (0..self.rollouts.len())
-                .map(|_| d.draw_start(s.reset_fraction, &mut self.rng))
+                .map(|_| d.draw_start(s.reset_fraction, s.reset_window, &mut self.rng))
                 .collect(),
             _ => vec![Start::Fresh; self.rollouts.len()],
         };
