@@ -68,7 +68,28 @@ pub fn arm_meta(
     meta.action_mode = action_mode_name(config.action_mode).into();
     meta.seed = Some(seed);
     meta.step_duration_ns = (config.physics.control_period * 1e9).round() as u64;
+    meta.env_config = env_config_toml(config);
     Ok(meta)
+}
+
+/// The part of an arm config a file of episodes depends on: `config` with the settings that do
+/// not move the arm or the objects put back to their defaults (the reward kind and the success
+/// threshold, which a run recomputes from the goals, and the robot file's path, whose content
+/// [`DemoMeta::robot_sha256`] pins). Two configs with equal recorded configs step the same
+/// actions to the same states.
+pub fn recorded_env_config(config: &ArmEnvConfig) -> ArmEnvConfig {
+    let defaults = ArmEnvConfig::default();
+    let mut recorded = config.clone();
+    recorded.reward = defaults.reward;
+    recorded.distance_threshold = defaults.distance_threshold;
+    recorded.robot.urdf = None;
+    recorded
+}
+
+/// [`recorded_env_config`] as TOML, the `env_config` of the files herd writes.
+pub fn env_config_toml(config: &ArmEnvConfig) -> String {
+    // A config of plain numbers, strings, booleans and arrays always serialises.
+    toml::to_string(&recorded_env_config(config)).unwrap_or_default()
 }
 
 /// The name of an action mode in a file's metadata (`cartesian`, `joint`).

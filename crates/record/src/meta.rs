@@ -88,6 +88,11 @@ pub struct DemoMeta {
     /// Free generator settings (noise, fraction of poor episodes, ...), stored as
     /// `generator.<key>` metadata entries.
     pub generator: BTreeMap<String, String>,
+    /// The environment settings the episodes were recorded with, as TOML (for the arm,
+    /// herd-demos' [`recorded_env_config`](https://docs.rs/herd-demos) of herd-sim's
+    /// `ArmEnvConfig`: everything that moves the arm and the objects), stored as `env_config`;
+    /// empty when unknown (files written before herd recorded it, or by other tools).
+    pub env_config: String,
 }
 
 impl DemoMeta {
@@ -106,6 +111,7 @@ impl DemoMeta {
             action_dim,
             step_duration_ns: 40_000_000,
             generator: BTreeMap::new(),
+            env_config: String::new(),
         }
     }
 
@@ -128,6 +134,9 @@ impl DemoMeta {
         map.insert("step_duration_ns".into(), self.step_duration_ns.to_string());
         for (key, value) in &self.generator {
             map.insert(format!("{GENERATOR_PREFIX}{key}"), value.clone());
+        }
+        if !self.env_config.is_empty() {
+            map.insert("env_config".into(), self.env_config.clone());
         }
         map
     }
@@ -203,6 +212,7 @@ impl DemoMeta {
             action_dim: parse(path, "action_dim", get("action_dim")?)?,
             step_duration_ns: parse(path, "step_duration_ns", get("step_duration_ns")?)?,
             generator,
+            env_config: map.get("env_config").cloned().unwrap_or_default(),
         })
     }
 }

@@ -70,6 +70,79 @@ pub fn check_robot(
     })
 }
 
+/// The dotted keys (and both values) where two TOML tables differ.
+fn differences(prefix: &str, a: &toml::Table, b: &toml::Table, out: &mut Vec<String>) {
+    let keys: std::collections::BTreeSet<&String> = a.keys().chain(b.keys()).collect();
+    for key in keys {
+        let name = if prefix.is_empty() {
+            key.clone()
+        } else {
+            format!("{prefix}.{key}")
+        };
+        match (a.get(key), b.get(key)) {
+            (Some(toml::Value::Table(x)), Some(toml::Value::Table(y))) => {
+                differences(&name, x, y, out)
+            }
+            (x, y) if x == y => {}
+            (x, y) => {
+                let show =
+                    |v: Option<&toml::Value>| v.map_or("(absent)".to_string(), |v| v.to_string());
+                out.push(format!(
+                    "{name} = {} in the demos, {} in this run",
+                    show(x),
+                    show(y)
+                ));
+            }
+        }
+    }
+}
+
+/// Refuses a demo file recorded with other environment settings than the run's (the
+/// controller, the physics, the objects: herd-demos' [`herd_demos::recorded_env_config`]),
+/// naming the settings that differ: its actions would not lead to the states it records, and
+/// resets replaying them would start elsewhere. A file that does not record its settings
+/// (written before herd did, or by another tool) is not checked.
+pub fn check_env_config(
+    path: &Path,
+    meta: &herd_record::DemoMeta,
+    env: &EnvConfig,
+) -> Result<(), RunError> {
+    let EnvConfig::Arm(arm) = env else {
+        return Ok(());
+    };
+    if meta.env_config.is_empty() {
+        return Ok(());
+    }
+    let refuse = |message: String| RunError::Config {
+        file: path.to_path_buf(),
+        message,
+    };
+    let recorded: herd_sim::ArmEnvConfig = toml::from_str(&meta.env_config).map_err(|e| {
+        refuse(format!(
+            "the demos' environment settings (metadata `env_config`) do not read as this version's arm config ({}): \
+             regenerate the demos (`cargo xtask gen-demos`)",
+            e.message()
+        ))
+    })?;
+    let recorded = herd_demos::recorded_env_config(&recorded);
+    let ours = herd_demos::recorded_env_config(arm);
+    if recorded == ours {
+        return Ok(());
+    }
+    let as_table = |c: &herd_sim::ArmEnvConfig| toml::Table::try_from(c).unwrap_or_default();
+    let mut diff = Vec::new();
+    differences("", &as_table(&recorded), &as_table(&ours), &mut diff);
+    if diff.is_empty() {
+        diff.push("(settings that differ only below TOML's precision)".into());
+    }
+    Err(refuse(format!(
+        "the demos were recorded with other environment settings than this run's: {}; \
+         regenerate the demos with this run's settings (a missing demo file a config names is \
+         generated first) or run with the demos' settings",
+        diff.join("; ")
+    )))
+}
+
 impl Demos {
     /// Loads `settings.file`, refusing a file made for another task, action mode, dimensions
     /// or robot before any training starts.
@@ -89,6 +162,7 @@ impl Demos {
             expect.action_mode = action_mode_name(env);
             let file = herd_record::read_demo_file(path, &expect, ReadMode::Strict)?;
             check_robot(path, &file.meta, env)?;
+            check_env_config(path, &file.meta, env)?;
             (file.episodes, file.seeds)
         };
         for (i, e) in episodes.iter().enumerate() {

@@ -140,3 +140,51 @@ fn reset_states_come_from_the_reset_window() {
     .to_string();
     assert!(err.contains("reset_window"), "{err}");
 }
+
+/// A demo file records the environment settings it was made with; a run with other settings
+/// (here the controller's joint speed) refuses it before training, naming the file and the
+/// setting, while settings that do not move anything (the reward kind) may differ, and a file
+/// that records no settings is read as before.
+#[test]
+fn demos_recorded_with_other_env_settings_are_refused_naming_the_setting() {
+    let mut arm = ArmEnvConfig::for_task(Task::Reach);
+    arm.control.joint_speed_scale = 3.0;
+    let options = DemoOptions {
+        record_scene: false,
+        ..Default::default()
+    };
+    let generated = generate(&arm, 2, 5, &options, 1, None).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("fast_reach.mcap");
+    write_demo_file(&path, &arm, 5, &options, &generated).unwrap();
+    let settings: DemoSettings = toml::from_str(&format!("file = {path:?}")).unwrap();
+    let spec = ArmEnv::new(arm.clone()).unwrap().spec().clone();
+
+    Demos::load(&settings, &EnvConfig::Arm(arm.clone()), &spec).unwrap();
+    let mut step_reward = arm.clone();
+    step_reward.reward = herd_sim::RewardConfig::Step;
+    Demos::load(&settings, &EnvConfig::Arm(step_reward), &spec).unwrap();
+
+    let default = ArmEnvConfig::for_task(Task::Reach);
+    let err = Demos::load(&settings, &EnvConfig::Arm(default.clone()), &spec)
+        .err()
+        .expect("other controller settings are refused")
+        .to_string();
+    assert!(err.contains("fast_reach.mcap"), "{err}");
+    assert!(
+        err.contains("control.joint_speed_scale = 3.0 in the demos, 1.0 in this run"),
+        "{err}"
+    );
+
+    // The same episodes without the recorded settings (as files from before) still load.
+    let mut file = read_demo_file(&path, &Expect::default(), ReadMode::Strict).unwrap();
+    file.meta.env_config.clear();
+    let old = dir.path().join("old.mcap");
+    let mut writer = DemoWriter::create(&old, &file.meta).unwrap();
+    for (episode, seed) in file.episodes.iter().zip(&file.seeds) {
+        writer.write_episode(episode, *seed, None).unwrap();
+    }
+    writer.finish().unwrap();
+    let settings: DemoSettings = toml::from_str(&format!("file = {old:?}")).unwrap();
+    Demos::load(&settings, &EnvConfig::Arm(default), &spec).unwrap();
+}
