@@ -68,7 +68,7 @@ pub fn arm_meta(
     meta.action_mode = action_mode_name(config.action_mode).into();
     meta.seed = Some(seed);
     meta.step_duration_ns = (config.physics.control_period * 1e9).round() as u64;
-    meta.env_config = env_config_toml(config);
+    meta.env_config = env_config_json(config);
     Ok(meta)
 }
 
@@ -86,10 +86,10 @@ pub fn recorded_env_config(config: &ArmEnvConfig) -> ArmEnvConfig {
     recorded
 }
 
-/// [`recorded_env_config`] as TOML, the `env_config` of the files herd writes.
-pub fn env_config_toml(config: &ArmEnvConfig) -> String {
+/// [`recorded_env_config`] as JSON, the `env_config` of the files herd writes.
+pub fn env_config_json(config: &ArmEnvConfig) -> String {
     // A config of plain numbers, strings, booleans and arrays always serialises.
-    toml::to_string(&recorded_env_config(config)).unwrap_or_default()
+    serde_json::to_string(&recorded_env_config(config)).unwrap_or_default()
 }
 
 /// The name of an action mode in a file's metadata (`cartesian`, `joint`).

@@ -88,7 +88,7 @@ pub struct DemoMeta {
     /// Free generator settings (noise, fraction of poor episodes, ...), stored as
     /// `generator.<key>` metadata entries.
     pub generator: BTreeMap<String, String>,
-    /// The environment settings the episodes were recorded with, as TOML (for the arm,
+    /// The environment settings the episodes were recorded with, as JSON (for the arm,
     /// herd-demos' [`recorded_env_config`](https://docs.rs/herd-demos) of herd-sim's
     /// `ArmEnvConfig`: everything that moves the arm and the objects), stored as `env_config`;
     /// empty when unknown (files written before herd recorded it, or by other tools).

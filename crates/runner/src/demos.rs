@@ -70,8 +70,13 @@ pub fn check_robot(
     })
 }
 
-/// The dotted keys (and both values) where two TOML tables differ.
-fn differences(prefix: &str, a: &toml::Table, b: &toml::Table, out: &mut Vec<String>) {
+/// The dotted keys (and both values) where two JSON objects differ.
+fn differences(
+    prefix: &str,
+    a: &serde_json::Map<String, serde_json::Value>,
+    b: &serde_json::Map<String, serde_json::Value>,
+    out: &mut Vec<String>,
+) {
     let keys: std::collections::BTreeSet<&String> = a.keys().chain(b.keys()).collect();
     for key in keys {
         let name = if prefix.is_empty() {
@@ -80,13 +85,14 @@ fn differences(prefix: &str, a: &toml::Table, b: &toml::Table, out: &mut Vec<Str
             format!("{prefix}.{key}")
         };
         match (a.get(key), b.get(key)) {
-            (Some(toml::Value::Table(x)), Some(toml::Value::Table(y))) => {
+            (Some(serde_json::Value::Object(x)), Some(serde_json::Value::Object(y))) => {
                 differences(&name, x, y, out)
             }
             (x, y) if x == y => {}
             (x, y) => {
-                let show =
-                    |v: Option<&toml::Value>| v.map_or("(absent)".to_string(), |v| v.to_string());
+                let show = |v: Option<&serde_json::Value>| {
+                    v.map_or("(absent)".to_string(), |v| v.to_string())
+                };
                 out.push(format!(
                     "{name} = {} in the demos, {} in this run",
                     show(x),
@@ -117,11 +123,10 @@ pub fn check_env_config(
         file: path.to_path_buf(),
         message,
     };
-    let recorded: herd_sim::ArmEnvConfig = toml::from_str(&meta.env_config).map_err(|e| {
+    let recorded: herd_sim::ArmEnvConfig = serde_json::from_str(&meta.env_config).map_err(|e| {
         refuse(format!(
-            "the demos' environment settings (metadata `env_config`) do not read as this version's arm config ({}): \
-             regenerate the demos (`cargo xtask gen-demos`)",
-            e.message()
+            "the demos' environment settings (metadata `env_config`) do not read as this version's arm config ({e}): \
+             regenerate the demos (`cargo xtask gen-demos`)"
         ))
     })?;
     let recorded = herd_demos::recorded_env_config(&recorded);
@@ -129,11 +134,14 @@ pub fn check_env_config(
     if recorded == ours {
         return Ok(());
     }
-    let as_table = |c: &herd_sim::ArmEnvConfig| toml::Table::try_from(c).unwrap_or_default();
+    let as_table = |c: &herd_sim::ArmEnvConfig| match serde_json::to_value(c) {
+        Ok(serde_json::Value::Object(map)) => map,
+        _ => serde_json::Map::new(),
+    };
     let mut diff = Vec::new();
     differences("", &as_table(&recorded), &as_table(&ours), &mut diff);
     if diff.is_empty() {
-        diff.push("(settings that differ only below TOML's precision)".into());
+        diff.push("(settings that differ only below the file's precision)".into());
     }
     Err(refuse(format!(
         "the demos were recorded with other environment settings than this run's: {}; \
