@@ -23,7 +23,7 @@ struct LinkShape {
     /// The shape's pose in the link's frame.
     local: Pose,
     shape: SharedShape,
-    /// Bounding sphere in the link's frame: centre and radius.
+    /// Bounding sphere in the shape's own frame: centre and radius.
     centre: Vector,
     radius: f32,
 }
@@ -92,7 +92,7 @@ impl CollisionModel {
                 shapes.push(LinkShape {
                     link,
                     local,
-                    centre: local.transform_point(sphere.center()),
+                    centre: sphere.center(),
                     radius: sphere.radius(),
                     shape,
                 });
@@ -150,8 +150,8 @@ impl CollisionModel {
     /// Whether the bounding spheres of shapes `a` and `b` (placed) may be within `reach`.
     fn spheres_within(&self, a: usize, b: usize, reach: f32) -> bool {
         let (sa, sb) = (&self.shapes[a], &self.shapes[b]);
-        let ca = to_parry(&self.frames[sa.link]).transform_point(sa.centre);
-        let cb = to_parry(&self.frames[sb.link]).transform_point(sb.centre);
+        let ca = self.placed[a].transform_point(sa.centre);
+        let cb = self.placed[b].transform_point(sb.centre);
         ca.distance(cb) - sa.radius - sb.radius <= reach
     }
 
