@@ -46,6 +46,10 @@ pub struct GenDemosArgs {
     /// Episode length of `--task driving` (the env's `max_steps`).
     #[arg(long, default_value_t = 1000)]
     driving_steps: usize,
+    /// Number of blocks of `--task stack`, 1..=6 (default 2; episodes are 50 steps plus 50
+    /// per block beyond the first).
+    #[arg(long)]
+    n_blocks: Option<usize>,
     #[arg(long)]
     json: bool,
 }
@@ -63,6 +67,7 @@ pub fn run(args: GenDemosArgs) -> Result<()> {
         poor_fraction,
         only_successful,
         driving_steps,
+        n_blocks,
         json,
         overwrite,
     } = args;
@@ -85,7 +90,20 @@ pub fn run(args: GenDemosArgs) -> Result<()> {
     if let Some(parent) = out.parent() {
         std::fs::create_dir_all(parent)?;
     }
-    let source = herd_runner::record::DemoSource::by_name(&task, driving_steps)?;
+    let mut source = herd_runner::record::DemoSource::by_name(&task, driving_steps)?;
+    if let Some(n_blocks) = n_blocks {
+        match &mut source {
+            herd_runner::record::DemoSource::Scripted(config)
+                if config.task == herd_sim::Task::Stack =>
+            {
+                config.n_blocks = n_blocks;
+                config
+                    .validate()
+                    .map_err(|e| anyhow::anyhow!("--n-blocks {n_blocks}: {e}"))?;
+            }
+            _ => anyhow::bail!("--n-blocks applies to --task stack only"),
+        }
+    }
     anyhow::ensure!(
         source.takes_spoiling()
             || (action_noise == 0.0 && waypoint_jitter == 0.0 && poor_fraction == 0.0),

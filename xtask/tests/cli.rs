@@ -99,6 +99,69 @@ fn gen_demos_refuses_an_existing_file_unless_overwrite_and_never_a_device() {
 }
 
 #[test]
+fn gen_demos_takes_n_blocks_for_stack_only_and_within_its_range() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("stack3.mcap");
+    let path = out.to_str().unwrap();
+    let wrong_task = xtask(&[
+        "gen-demos",
+        "--task",
+        "push",
+        "--n-blocks",
+        "3",
+        "--out",
+        path,
+    ]);
+    assert!(!wrong_task.status.success());
+    assert!(
+        stderr(&wrong_task).contains("--n-blocks applies to --task stack only"),
+        "{}",
+        stderr(&wrong_task)
+    );
+    for bad in ["0", "7"] {
+        let refused = xtask(&[
+            "gen-demos",
+            "--task",
+            "stack",
+            "--n-blocks",
+            bad,
+            "--out",
+            path,
+        ]);
+        assert!(!refused.status.success());
+        assert!(
+            stderr(&refused).contains(&format!("--n-blocks {bad}"))
+                && stderr(&refused).contains("n_blocks"),
+            "{}",
+            stderr(&refused)
+        );
+    }
+    assert!(!out.exists(), "nothing written for refused arguments");
+    let made = xtask(&[
+        "gen-demos",
+        "--task",
+        "stack",
+        "--n-blocks",
+        "3",
+        "--n",
+        "1",
+        "--threads",
+        "1",
+        "--out",
+        path,
+        "--json",
+    ]);
+    assert!(made.status.success(), "{}", stderr(&made));
+    let summary: serde_json::Value = serde_json::from_slice(&made.stdout).unwrap();
+    assert_eq!(summary["episodes"], 1);
+    let inspect = xtask(&["inspect", path]);
+    assert!(inspect.status.success(), "{}", stderr(&inspect));
+    let text = String::from_utf8_lossy(&inspect.stdout);
+    assert!(text.contains("observation 55, goal 9, action 4"), "{text}");
+    assert!(text.contains("n_blocks = 3"), "{text}");
+}
+
+#[test]
 fn eval_never_records_over_its_checkpoint_and_refuses_existing_files_and_zero_episodes() {
     let dir = tempfile::tempdir().unwrap();
     // The checks come before the checkpoint is read, so any file stands in for it.

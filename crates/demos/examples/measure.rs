@@ -5,7 +5,7 @@
 //! it, beside it) and the success by the object's start → goal distance.
 //!
 //! Tuning knobs for this example only (environment variables): `HERD_MEASURE_SEED` (default
-//! 0), and Slide's `HERD_SLIDE_CHASE_FAR`, `HERD_SLIDE_CHASE_NEAR`, `HERD_SLIDE_CHASE_SWITCH`,
+//! 0), `HERD_MEASURE_BLOCKS` (Stack's number of blocks, default 2), and Slide's `HERD_SLIDE_CHASE_FAR`, `HERD_SLIDE_CHASE_NEAR`, `HERD_SLIDE_CHASE_SWITCH`,
 //! `HERD_SLIDE_RAMP`, `HERD_SLIDE_APPROACH` overriding the `ScriptParams` fields of those
 //! names.
 
@@ -35,7 +35,10 @@ fn main() {
         ..Default::default()
     };
     for task in tasks {
-        let config = common::config(parse_task(task).expect("task"));
+        let mut config = common::config(parse_task(task).expect("task"));
+        if let Ok(text) = std::env::var("HERD_MEASURE_BLOCKS") {
+            config.n_blocks = text.parse().expect("HERD_MEASURE_BLOCKS");
+        }
         let start = Instant::now();
         let params = common::params(&config);
         let seed: u64 =

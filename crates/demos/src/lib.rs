@@ -46,7 +46,10 @@
 //!
 //! Limitations: Cartesian action mode only (no joint-mode demonstrator); the script knows the
 //! table height, object size and finger footprint from the environment config, not from the
-//! observation. Stack is measured for 2 blocks only. Slide's far goals are the hard part: of
+//! observation. Stack is measured for 2 and 3 blocks (Stack-3: 91 of 100 episodes of seed 0, 285
+//! of 300 of seed 1; `HERD_MEASURE_BLOCKS=3 cargo run --release -p herd-demos --example measure
+//! -- 300 1 stack`): its failures are the arm's links pressing on the tower while the hand
+//! reaches down for a block near it, or nudging the finished tower as it rises. Slide's far goals are the hard part: of
 //! the 1,000 episodes, goals under 0.5 m from the puck succeed 96.3 %, 0.5–0.7 m 72.3 %,
 //! farther ones 45.8 % (failures: 69 short of the goal, 72 beyond it, 11 beside it; these
 //! figures are from the faster Slide joints). What was measured on herd-sim's Slide with the

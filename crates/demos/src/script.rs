@@ -104,6 +104,7 @@ impl Script {
                     carry_z,
                     lift_first: false,
                     place: false,
+                    approach_min_z: 0.0,
                 };
                 picker.step(
                     p,
@@ -552,6 +553,9 @@ pub(crate) struct Carry {
     /// Set the object down at the destination, release it and retreat upward (then
     /// [`Picker::finished`]); otherwise hold it there.
     pub place: bool,
+    /// Lowest height of the hand while it moves across to the object, m: the top of a tower
+    /// it may pass over, plus clearance (Stack). `0.0` for none.
+    pub approach_min_z: f64,
 }
 
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -583,6 +587,7 @@ impl Picker {
             carry_z,
             lift_first,
             place,
+            approach_min_z,
         } = how;
         let width = 2.0 * p.object_half_width;
         let grasp_point = add(o, jitter.grasp);
@@ -600,9 +605,13 @@ impl Picker {
                         self.enter(PickPhase::Descend);
                         continue;
                     }
-                    // Rise before moving across when low (after a failed grasp).
-                    let target = if xy > 0.02 && g[2] < o[2] + 0.02 {
-                        [g[0], g[1], o[2] + 0.04]
+                    // Rise before moving across when low (after a failed grasp), and move
+                    // across no lower than `approach_min_z` (over a tower).
+                    let across_z = (o[2] + 0.04).max(approach_min_z);
+                    let target = if xy > 0.02 && g[2] < across_z - 0.02 {
+                        [g[0], g[1], across_z]
+                    } else if xy > 0.02 {
+                        [above[0], above[1], across_z]
                     } else {
                         above
                     };
@@ -744,10 +753,20 @@ impl Stacker {
             Some((j, parking)) => (j, parking),
             None => (self.block, add(goal3(goal, self.block), jitter.place)),
         };
+        // The empty hand crosses a tower of two or more blocks 2 cm above its top: its
+        // fingers reach below the grip point, and a diagonal descent from the last placed
+        // block towards the next one on the table sweeps them through the tower. (A one-block
+        // tower is lower than the approach height, 4 cm above a block on the table.)
+        let approach_min_z = if self.block >= 2 {
+            p.table_height + size * self.block as f64 + 0.02
+        } else {
+            0.0
+        };
         let how = Carry {
             carry_z,
             lift_first: true,
             place: true,
+            approach_min_z,
         };
         if self.picker.finished(g, dest) {
             if self.clearing.take().is_none() {

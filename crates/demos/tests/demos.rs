@@ -59,6 +59,24 @@ fn scripted_demonstrator_succeeds_on_every_task() {
     }
 }
 
+/// Stack with three blocks: 376 of 400 measured episodes succeed (seeds 0 and 1, 94 %); the
+/// bar is 90 %, and 40 episodes must reach it minus 7.5 points. Before the empty hand crossed
+/// the two-block tower high enough, the script knocked it over on the way to the third block
+/// and succeeded in 45 of 100.
+#[test]
+fn scripted_demonstrator_stacks_three_blocks() {
+    let mut stack3 = config(Task::Stack);
+    stack3.n_blocks = 3;
+    let n = 40;
+    let generated = generate(&stack3, n, 1, &no_scene(), 2, None).unwrap();
+    let rate = generated.report.success_rate;
+    eprintln!("stack, 3 blocks: scripted success {rate:.3} over {n} episodes");
+    assert!(
+        rate >= 0.90 - 0.075,
+        "stack, 3 blocks: success {rate} over {n} episodes"
+    );
+}
+
 /// `HERD_LONG=1`: the demonstrator's success measurement, 1,000 seeded episodes per task.
 #[test]
 fn long_scripted_success_over_a_thousand_episodes() {

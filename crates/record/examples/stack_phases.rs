@@ -9,7 +9,8 @@
 //! which block 0 is within 5 cm of its goal, then, after that step: whether block 1 is ever
 //! lifted (2 cm above its start height), and, before that lift, the gripper's closest
 //! horizontal approach to block 1 while the gripper is low (less than 3 cm above block 1's
-//! centre). It prints how many episodes reach each phase and the median approach offset.
+//! centre). It prints how many episodes reach each phase, when (as a fraction of the episode)
+//! block 0 is placed and block 1 lifted, and the median approach offset.
 
 use herd_record::{Expect, ReadMode, read_demo_file};
 
@@ -57,6 +58,7 @@ fn main() {
     let (mut lifted, mut lifted_not_placed, mut never_lifted) = (0, 0, 0);
     let (mut approach, mut approach_x, mut approach_y) = (Vec::new(), Vec::new(), Vec::new());
     let mut far_at_end = Vec::new();
+    let (mut placed_at, mut lifted_at) = (Vec::new(), Vec::new());
     for episode in &file.episodes {
         let t_end = episode.len();
         let goal = episode.desired_goal(t_end - 1);
@@ -76,6 +78,7 @@ fn main() {
             continue;
         };
         first_placed += 1;
+        placed_at.push(placed as f32 / t_end as f32);
         let mut lift = None;
         let mut closest: Option<(f32, f32, f32)> = None;
         for s in placed..=t_end {
@@ -99,7 +102,8 @@ fn main() {
             approach_y.push(dy);
         }
         match lift {
-            Some(_) => {
+            Some(s) => {
+                lifted_at.push(s as f32 / t_end as f32);
                 lifted += 1;
                 lifted_not_placed += (!at_end[1]) as usize;
             }
@@ -134,6 +138,11 @@ fn main() {
         "block 1 at its goal at the end: {second_at_end} ({:.2})",
         frac(second_at_end)
     );
+    if let (Some(p), Some(l)) = (median(placed_at), median(lifted_at)) {
+        println!(
+            "when, as a fraction of the episode: block 0 first at its goal, median {p:.2}; block 1 lifted after that, median {l:.2}"
+        );
+    }
     if let (Some(h), Some(x), Some(y)) = (median(approach), median(approach_x), median(approach_y))
     {
         println!(
