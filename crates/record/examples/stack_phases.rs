@@ -10,13 +10,20 @@
 //! lifted (2 cm above its start height), and, before that lift, the gripper's closest
 //! horizontal approach to block 1 while the gripper is low (less than 3 cm above block 1's
 //! centre). It prints how many episodes reach each phase, when (as a fraction of the episode)
-//! block 0 is placed and block 1 lifted, and the median approach offset.
+//! block 0 is placed and block 1 lifted, and the median approach offset. Of the episodes that
+//! place block 0 but never lift block 1 it counts those that tried to grasp it (the fingers
+//! commanded closed while the gripper is low and within 6 cm of it horizontally) with the
+//! median closest offset of those attempts, and those that end with the fingers closed on
+//! nothing (opening under 1 cm) and the gripper more than 5 cm above block 1's start height.
 
 use herd_record::{Expect, ReadMode, read_demo_file};
 
 const THRESHOLD: f32 = 0.05;
 const LIFT: f32 = 0.02;
 const LOW: f32 = 0.03;
+const GRASP_NEAR: f32 = 0.06;
+const EMPTY: f32 = 0.01;
+const HIGH: f32 = 0.05;
 
 fn dist(a: &[f32], b: &[f32]) -> f32 {
     a.iter()
@@ -59,6 +66,7 @@ fn main() {
     let (mut approach, mut approach_x, mut approach_y) = (Vec::new(), Vec::new(), Vec::new());
     let mut far_at_end = Vec::new();
     let (mut placed_at, mut lifted_at) = (Vec::new(), Vec::new());
+    let (mut missed_grasps, mut no_grasp, mut empty_high) = (Vec::new(), 0, 0);
     for episode in &file.episodes {
         let t_end = episode.len();
         let goal = episode.desired_goal(t_end - 1);
@@ -110,6 +118,18 @@ fn main() {
             None => {
                 never_lifted += 1;
                 far_at_end.push(dist(&end[0..3], &end[6..9]));
+                let grasp = (placed..t_end)
+                    .filter(|&s| episode.action(s)[3] < 0.0)
+                    .map(|s| episode.observation(s))
+                    .filter(|o| o[2] < o[8] + LOW)
+                    .map(|o| (o[0] - o[6]).hypot(o[1] - o[7]))
+                    .filter(|&h| h < GRASP_NEAR)
+                    .min_by(f32::total_cmp);
+                match grasp {
+                    Some(h) => missed_grasps.push(h),
+                    None => no_grasp += 1,
+                }
+                empty_high += (end[15] + end[16] < EMPTY && end[2] > start_z + HIGH) as usize;
             }
         }
     }
@@ -133,6 +153,11 @@ fn main() {
         "block 0 placed but block 1 never lifted: {never_lifted} ({:.2}); gripper to block 1 at the end, median {}",
         frac(never_lifted),
         median(far_at_end).map_or("-".into(), |v| format!("{v:.3} m"))
+    );
+    println!(
+        "  of them: tried to grasp block 1 {} (closest offset, median {}), never tried {no_grasp}; ended with the fingers closed on nothing, high: {empty_high}",
+        missed_grasps.len(),
+        median(missed_grasps.clone()).map_or("-".into(), |v| format!("{v:.3} m"))
     );
     println!(
         "block 1 at its goal at the end: {second_at_end} ({:.2})",
