@@ -11,6 +11,7 @@ use rand_distr::{Distribution, StandardNormal};
 
 use crate::RunError;
 use crate::config::{AlgoConfig, Exploration, NoiseKind, TargetUpdate};
+use crate::focus::StackFocus;
 
 /// Figures of one update, common to both learners.
 #[derive(Debug, Clone, Copy, Default)]
@@ -29,6 +30,64 @@ pub struct StepStats {
     pub mean_q: f32,
 }
 
+/// Stack's focus features and the buffers the input rows with them are built in (kept, so
+/// that acting and updating allocate only when a batch is larger than any before).
+#[derive(Debug, Clone)]
+pub struct Focus {
+    features: StackFocus,
+    rows: Vec<f32>,
+    next_rows: Vec<f32>,
+    batch: Batch,
+}
+
+impl Focus {
+    fn new(features: StackFocus) -> Self {
+        Focus {
+            features,
+            rows: Vec::new(),
+            next_rows: Vec::new(),
+            batch: Batch::with_capacity(features.input_dim(), 0, 0, 0),
+        }
+    }
+
+    /// `batch` with the features appended to its observations and next observations (for
+    /// the goal of each row, relabelled or not).
+    fn batch(&mut self, batch: &Batch) -> &Batch {
+        let rows = batch.len();
+        let f = &self.features;
+        f.extend_rows(
+            &batch.observations,
+            &batch.desired_goals,
+            rows,
+            &mut self.rows,
+        );
+        f.extend_rows(
+            &batch.next_observations,
+            &batch.desired_goals,
+            rows,
+            &mut self.next_rows,
+        );
+        let b = &mut self.batch;
+        b.observation_dim = f.input_dim();
+        b.goal_dim = batch.goal_dim;
+        b.action_dim = batch.action_dim;
+        std::mem::swap(&mut b.observations, &mut self.rows);
+        std::mem::swap(&mut b.next_observations, &mut self.next_rows);
+        for (dst, src) in [
+            (&mut b.desired_goals, &batch.desired_goals),
+            (&mut b.actions, &batch.actions),
+            (&mut b.rewards, &batch.rewards),
+            (&mut b.terminated, &batch.terminated),
+        ] {
+            dst.clear();
+            dst.extend_from_slice(src);
+        }
+        b.is_demo.clear();
+        b.is_demo.extend_from_slice(&batch.is_demo);
+        b
+    }
+}
+
 /// A learner.
 #[derive(Debug, Clone)]
 pub enum Agent {
@@ -38,6 +97,8 @@ pub enum Agent {
         learner: Box<Ddpg>,
         /// When the target networks follow the online ones.
         target_update: TargetUpdate,
+        /// Stack's focus features, appended to every input row (`[algo] focus_features`).
+        focus: Option<Box<Focus>>,
     },
     /// DQN (discrete actions).
     Dqn(Box<Dqn>),
@@ -48,10 +109,12 @@ fn discount(gamma: Option<f32>, spec: &EnvSpec) -> f32 {
 }
 
 impl Agent {
-    /// Builds the learner the config asks for, sized for `spec`.
+    /// Builds the learner the config asks for, sized for `spec` (its input rows widened by
+    /// `focus`'s features when given: [`StackFocus::of`] the run's config).
     pub fn new(
         algo: &AlgoConfig,
         spec: &EnvSpec,
+        focus: Option<StackFocus>,
         batch_size: usize,
         threads: usize,
         seed: u64,
@@ -69,12 +132,13 @@ impl Agent {
                     clip_target,
                     normalize,
                     td3,
+                    focus_features: _,
                 },
                 ActionSpace::Continuous { dim, max_u },
             ) => {
                 let gamma = discount(*gamma, spec);
                 let config = DdpgConfig {
-                    observation_dim: spec.observation_dim,
+                    observation_dim: focus.map_or(spec.observation_dim, |f| f.input_dim()),
                     goal_dim: spec.goal_dim,
                     action_dim: dim,
                     hidden: hidden.clone(),
@@ -99,6 +163,7 @@ impl Agent {
                 Ok(Agent::Ddpg {
                     learner: Box::new(Ddpg::new(config)?),
                     target_update: *target_update,
+                    focus: focus.map(|f| Box::new(Focus::new(f))),
                 })
             }
             (
@@ -113,7 +178,7 @@ impl Agent {
                     normalize,
                 },
                 ActionSpace::Discrete { n },
-            ) => {
+            ) if focus.is_none() => {
                 let gamma = discount(*gamma, spec);
                 let config = DqnConfig {
                     observation_dim: spec.observation_dim,
@@ -176,6 +241,15 @@ impl Agent {
         q: Option<&mut [f32]>,
     ) {
         match self {
+            Agent::Ddpg {
+                learner,
+                focus: Some(f),
+                ..
+            } => {
+                f.features
+                    .extend_rows(observations, goals, rows, &mut f.rows);
+                learner.act(&f.rows, goals, rows, actions, q)
+            }
             Agent::Ddpg { learner, .. } => learner.act(observations, goals, rows, actions, q),
             Agent::Dqn(dqn) => dqn.act(observations, goals, rows, actions, q),
         }
@@ -192,8 +266,15 @@ impl Agent {
         q: &mut [f32],
     ) -> Option<f32> {
         match self {
-            Agent::Ddpg { learner, .. } => {
-                learner.q_values(observations, goals, actions, rows, q);
+            Agent::Ddpg { learner, focus, .. } => {
+                match focus {
+                    Some(f) => {
+                        f.features
+                            .extend_rows(observations, goals, rows, &mut f.rows);
+                        learner.q_values(&f.rows, goals, actions, rows, q);
+                    }
+                    None => learner.q_values(observations, goals, actions, rows, q),
+                }
                 Some(learner.config().gamma)
             }
             Agent::Dqn(_) => None,
@@ -220,8 +301,12 @@ impl Agent {
             Agent::Ddpg {
                 learner,
                 target_update,
+                focus,
             } => {
-                let s = learner.update_synced(batch, supervised_active, sync)?;
+                let s = match focus {
+                    Some(f) => learner.update_synced(f.batch(batch), supervised_active, sync)?,
+                    None => learner.update_synced(batch, supervised_active, sync)?,
+                };
                 if *target_update == TargetUpdate::Update {
                     learner.update_target();
                 }
@@ -255,12 +340,32 @@ impl Agent {
             Agent::Ddpg {
                 learner,
                 target_update,
+                ..
             } => {
                 if *target_update == TargetUpdate::Cycle {
                     learner.update_target()
                 }
             }
             Agent::Dqn(dqn) => dqn.update_target(),
+        }
+    }
+
+    /// The observation rows the learner takes for `observations` and their `goals`: with
+    /// focus features these are wider than the environment's (what the observation
+    /// normaliser is fed with), otherwise `observations` itself.
+    pub fn input_observations<'a>(
+        &self,
+        observations: &'a [f32],
+        goals: &[f32],
+        rows: usize,
+    ) -> std::borrow::Cow<'a, [f32]> {
+        match self {
+            Agent::Ddpg { focus: Some(f), .. } => {
+                let mut out = Vec::new();
+                f.features.extend_rows(observations, goals, rows, &mut out);
+                std::borrow::Cow::Owned(out)
+            }
+            _ => std::borrow::Cow::Borrowed(observations),
         }
     }
 

@@ -273,6 +273,11 @@ pub enum AlgoConfig {
         /// Use TD3's twin critics, target smoothing and delayed actor [false].
         #[serde(default)]
         td3: bool,
+        /// Stack only: append to every input row the position of the first block not at its
+        /// goal relative to the gripper, and its goal relative to it, computed for the goal
+        /// the row is trained or acted with (after relabelling) [false] (docs/harder-tasks.md).
+        #[serde(default)]
+        focus_features: bool,
     },
     /// DQN for discrete actions.
     Dqn {
@@ -678,6 +683,7 @@ impl TrainConfig {
                 gamma,
                 polyak,
                 action_l2,
+                focus_features,
                 ..
             } => {
                 hidden_ok(hidden)?;
@@ -686,6 +692,15 @@ impl TrainConfig {
                 gamma_ok(*gamma)?;
                 real("algo.polyak", *polyak, 0.0, 1.0, false)?;
                 real("algo.action_l2", *action_l2, 0.0, MAX_WEIGHT, false)?;
+                let stack =
+                    matches!(&self.env, EnvConfig::Arm(arm) if arm.task == herd_sim::Task::Stack);
+                if *focus_features && !stack {
+                    return fail(
+                        "algo.focus_features",
+                        "true".into(),
+                        "needs the stack task ([env] task = \"stack\")".into(),
+                    );
+                }
             }
             AlgoConfig::Dqn {
                 hidden,
@@ -1011,6 +1026,27 @@ mod tests {
         assert_eq!(c.exploration.random_eps, 0.3);
         let back = TrainConfig::from_toml(&c.to_toml(), Path::new("y.toml")).unwrap();
         assert_eq!(back, c);
+    }
+
+    #[test]
+    fn focus_features_are_for_the_stack_task_only() {
+        let stack = "[env]\nkind = \"arm\"\ntask = \"stack\"\n[algo]\nkind = \"ddpg\"\nfocus_features = true\n";
+        let c = TrainConfig::from_toml(stack, Path::new("s.toml")).unwrap();
+        assert!(matches!(
+            c.algo,
+            AlgoConfig::Ddpg {
+                focus_features: true,
+                ..
+            }
+        ));
+        let push = stack.replace("\"stack\"", "\"push\"");
+        let err = TrainConfig::from_toml(&push, Path::new("configs/p.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("configs/p.toml") && err.contains("[algo] focus_features = true"),
+            "{err}"
+        );
     }
 
     #[test]

@@ -84,7 +84,8 @@ pub(crate) fn policy_of(
     spec: &herd_core::EnvSpec,
 ) -> Result<Agent, RunError> {
     let config = &ckpt.config;
-    let mut agent = Agent::new(&config.algo, spec, config.training.batch_size, 1, 0)?;
+    let focus = crate::focus::StackFocus::of(config, spec)?;
+    let mut agent = Agent::new(&config.algo, spec, focus, config.training.batch_size, 1, 0)?;
     agent
         .import_tensors(&ckpt.tensors)
         .map_err(|e| RunError::CheckpointData {

@@ -72,6 +72,7 @@ pub mod demos;
 mod envs;
 mod error;
 pub mod eval;
+pub mod focus;
 pub mod log;
 pub mod plot;
 pub mod probe;

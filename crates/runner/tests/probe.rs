@@ -115,7 +115,7 @@ fn q_values_of_the_policys_actions_are_the_q_that_act_reports() {
     let config = tiny_reach(&demos);
     let mut env = ArmEnv::new(arm).unwrap();
     let spec = env.spec().clone();
-    let mut agent = Agent::new(&config.algo, &spec, 32, 1, 0).unwrap();
+    let mut agent = Agent::new(&config.algo, &spec, None, 32, 1, 0).unwrap();
     let mut obs = Vec::new();
     let mut goals = Vec::new();
     for seed in 0..4 {

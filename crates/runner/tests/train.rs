@@ -110,6 +110,55 @@ fn same_config_and_seed_give_identical_logs_and_checkpoints() {
     );
 }
 
+/// Stack-2, one short epoch: enough to train, checkpoint and evaluate.
+const STACK_TINY: &str = r#"
+[env]
+kind = "arm"
+task = "stack"
+n_blocks = 2
+[algo]
+kind = "ddpg"
+hidden = [16]
+focus_features = true
+[training]
+n_epochs = 1
+n_cycles = 1
+n_envs = 1
+n_batches = 4
+batch_size = 32
+n_test_rollouts = 1
+seed = 5
+"#;
+
+#[test]
+fn focus_features_widen_the_input_train_deterministically_and_evaluate() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b, plain) = (
+        dir.path().join("a"),
+        dir.path().join("b"),
+        dir.path().join("p"),
+    );
+    let c = config(STACK_TINY);
+    train(&c, &a, &RunOptions::default()).unwrap();
+    train(&c, &b, &RunOptions::default()).unwrap();
+    assert_eq!(csv_without_wall_time(&a), csv_without_wall_time(&b));
+    let latest = |d: &Path| std::fs::read(d.join("latest.safetensors")).unwrap();
+    assert!(
+        latest(&a) == latest(&b),
+        "identical runs, identical checkpoints"
+    );
+    // Stack-2 observations hold 40 values; the observation normaliser covers 40 + 6.
+    let ckpt = checkpoint::load(&a.join("latest.safetensors")).unwrap();
+    assert_eq!(ckpt.tensors["obs_norm.sum"].shape, vec![46]);
+    let summary = herd_runner::eval::evaluate(&a.join("latest.safetensors"), 1, 0).unwrap();
+    assert_eq!(summary.episodes, 1);
+    // Without the features: 40 inputs and other weights.
+    let off = config(&STACK_TINY.replace("focus_features = true", "focus_features = false"));
+    train(&off, &plain, &RunOptions::default()).unwrap();
+    let ckpt = checkpoint::load(&plain.join("latest.safetensors")).unwrap();
+    assert_eq!(ckpt.tensors["obs_norm.sum"].shape, vec![40]);
+}
+
 #[test]
 fn checkpoint_for_another_network_is_refused_naming_file_and_tensor() {
     let dir = tempfile::tempdir().unwrap();

@@ -115,7 +115,8 @@ impl Trainer {
         let spec = rollouts.spec().clone();
         let reward = rollouts.envs_mut()[0].goal_reward();
         let her = config.her;
-        let mut agent = Agent::new(&config.algo, &spec, t.batch_size, t.threads, seed)?;
+        let focus = crate::focus::StackFocus::of(config, &spec)?;
+        let mut agent = Agent::new(&config.algo, &spec, focus, t.batch_size, t.threads, seed)?;
         if let Some(init) = &options.init_from {
             let ckpt = checkpoint::load(init)?;
             checkpoint::check_init_from(&ckpt, config)?;
@@ -747,13 +748,16 @@ fn feed_normalizers(
     rng: &mut ChaCha8Rng,
 ) -> Result<(), RunError> {
     let batch = relabelled_transitions(episodes, her, reward, rng)?;
+    // With focus features the observation normaliser also covers them, for each row's goal.
+    let observations =
+        agent.input_observations(&batch.observations, &batch.desired_goals, batch.len());
     let (obs_norm, goal_norm) = agent.normalizers_mut();
     if collective.size() == 1 {
-        obs_norm.update(&batch.observations);
+        obs_norm.update(&observations);
         goal_norm.update(&batch.desired_goals);
     } else {
         for (norm, rows) in [
-            (&mut *obs_norm, &batch.observations),
+            (&mut *obs_norm, &*observations),
             (&mut *goal_norm, &batch.desired_goals),
         ] {
             let mut local = Normalizer::new(
