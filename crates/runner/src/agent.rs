@@ -35,8 +35,9 @@ pub struct StepStats {
 #[derive(Debug, Clone)]
 pub struct Focus {
     features: StackFocus,
+    /// Acting and Q-value input rows.
     rows: Vec<f32>,
-    next_rows: Vec<f32>,
+    /// The update's batch with widened observations.
     batch: Batch,
 }
 
@@ -45,7 +46,6 @@ impl Focus {
         Focus {
             features,
             rows: Vec::new(),
-            next_rows: Vec::new(),
             batch: Batch::with_capacity(features.input_dim(), 0, 0, 0),
         }
     }
@@ -53,26 +53,23 @@ impl Focus {
     /// `batch` with the features appended to its observations and next observations (for
     /// the goal of each row, relabelled or not).
     fn batch(&mut self, batch: &Batch) -> &Batch {
+        let (f, b) = (&self.features, &mut self.batch);
         let rows = batch.len();
-        let f = &self.features;
         f.extend_rows(
             &batch.observations,
             &batch.desired_goals,
             rows,
-            &mut self.rows,
+            &mut b.observations,
         );
         f.extend_rows(
             &batch.next_observations,
             &batch.desired_goals,
             rows,
-            &mut self.next_rows,
+            &mut b.next_observations,
         );
-        let b = &mut self.batch;
         b.observation_dim = f.input_dim();
         b.goal_dim = batch.goal_dim;
         b.action_dim = batch.action_dim;
-        std::mem::swap(&mut b.observations, &mut self.rows);
-        std::mem::swap(&mut b.next_observations, &mut self.next_rows);
         for (dst, src) in [
             (&mut b.desired_goals, &batch.desired_goals),
             (&mut b.actions, &batch.actions),

@@ -11,7 +11,8 @@
 //! hindsight relabelling, for the goal each row is trained with (and for the desired goal when
 //! acting), never stored with the observation.
 
-use herd_core::EnvSpec;
+use herd_core::{EnvSpec, RewardKind};
+use herd_sim::GoalDistance;
 
 use crate::RunError;
 use crate::config::{AlgoConfig, EnvConfig, TrainConfig};
@@ -20,15 +21,14 @@ use crate::config::{AlgoConfig, EnvConfig, TrainConfig};
 pub const FOCUS_DIM: usize = 6;
 
 /// The focus features of one run: Stack's layout (herd-sim: the gripper position, then block
-/// `i`'s position at `3 + 3 i`; goal `i` at `3 i`) and its distance threshold.
+/// `i`'s position at `3 + 3 i`, which is also the achieved goal; goal `i` at `3 i`) and the
+/// task's goal distance, which says when a block is at its goal.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StackFocus {
-    /// Blocks of the task.
-    pub blocks: usize,
     /// Values of the environment's observation row.
     pub observation_dim: usize,
-    /// A block closer than this to its goal is at its goal (the task's success threshold).
-    pub threshold: f32,
+    /// The task's per-block goal distance (one point per block, the success threshold).
+    pub goal: GoalDistance,
 }
 
 impl StackFocus {
@@ -58,9 +58,12 @@ impl StackFocus {
             )));
         }
         Ok(Some(StackFocus {
-            blocks,
             observation_dim: spec.observation_dim,
-            threshold: arm.distance_threshold as f32,
+            goal: GoalDistance {
+                points: blocks,
+                threshold: arm.distance_threshold as f32,
+                kind: RewardKind::Step,
+            },
         }))
     }
 
@@ -69,16 +72,13 @@ impl StackFocus {
         self.observation_dim + FOCUS_DIM
     }
 
-    /// The block the features describe for one observation row and goal row.
+    /// The block the features describe for one observation row and goal row: the first the
+    /// task's step reward counts as not placed, else the top one.
     pub fn block(&self, observation: &[f32], goal: &[f32]) -> usize {
-        (0..self.blocks)
-            .find(|&i| {
-                let d2: f32 = (0..3)
-                    .map(|k| (observation[3 + 3 * i + k] - goal[3 * i + k]).powi(2))
-                    .sum();
-                d2.sqrt() >= self.threshold
-            })
-            .unwrap_or(self.blocks - 1)
+        let blocks = self.goal.points;
+        self.goal
+            .first_point_off(&observation[3..3 + 3 * blocks], goal)
+            .unwrap_or(blocks - 1)
     }
 
     /// Writes `rows` input rows (each observation row followed by its focus features) into
@@ -90,7 +90,7 @@ impl StackFocus {
         rows: usize,
         out: &mut Vec<f32>,
     ) {
-        let (od, gd) = (self.observation_dim, 3 * self.blocks);
+        let (od, gd) = (self.observation_dim, 3 * self.goal.points);
         out.clear();
         for r in 0..rows {
             let o = &observations[r * od..(r + 1) * od];
@@ -110,9 +110,12 @@ mod tests {
     /// Two blocks: observation = gripper, block 0, block 1 (then one padding value).
     fn focus() -> StackFocus {
         StackFocus {
-            blocks: 2,
             observation_dim: 10,
-            threshold: 0.05,
+            goal: GoalDistance {
+                points: 2,
+                threshold: 0.05,
+                kind: RewardKind::Step,
+            },
         }
     }
 

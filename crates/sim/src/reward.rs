@@ -37,6 +37,13 @@ impl GoalDistance {
             })
     }
 
+    /// The first point of one row farther than `threshold` from its goal (what the step
+    /// reward counts as not placed), `None` when every point is within it.
+    pub fn first_point_off(&self, achieved: &[f32], desired: &[f32]) -> Option<usize> {
+        self.distances(achieved, desired)
+            .position(|d| d > self.threshold)
+    }
+
     /// Reward of one row.
     pub fn reward(&self, achieved: &[f32], desired: &[f32]) -> f32 {
         match self.kind {
@@ -97,6 +104,21 @@ impl GoalReward for GoalDistance {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn first_point_off_is_the_first_block_the_step_reward_counts_off() {
+        let r = GoalDistance {
+            points: 3,
+            threshold: 0.05,
+            kind: RewardKind::Step,
+        };
+        let goal = [0.0; 9];
+        let at = |d: [f32; 3]| [0.0, 0.0, d[0], 0.0, 0.0, d[1], 0.0, 0.0, d[2]];
+        assert_eq!(r.first_point_off(&at([0.01, 0.2, 0.3]), &goal), Some(1));
+        assert_eq!(r.first_point_off(&at([0.2, 0.0, 0.0]), &goal), Some(0));
+        assert_eq!(r.first_point_off(&at([0.01, 0.02, 0.03]), &goal), None);
+        assert_eq!(r.reward(&at([0.01, 0.2, 0.3]), &goal), -2.0 / 3.0);
+    }
 
     #[test]
     fn batched_multi_block_rewards() {
