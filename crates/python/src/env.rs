@@ -30,6 +30,53 @@ pub struct EnvOptions {
     pub seed: u64,
 }
 
+impl EnvOptions {
+    /// The arm config these options describe (the task's defaults, the robot file and the
+    /// number of blocks), `None` for the tasks without the arm; an unknown task or an option
+    /// out of range is refused naming it.
+    pub fn arm_config(&self) -> Result<Option<ArmEnvConfig>, EnvError> {
+        let name = self.task.as_str();
+        let config_error = |field: &'static str, detail: String| EnvError::Config {
+            env: name.to_string(),
+            field,
+            detail,
+        };
+        if matches!(name, "pendulum" | "bit_flip" | "driving") {
+            return Ok(None);
+        }
+        let task: Task = name.parse().map_err(|_| {
+            config_error(
+                "task",
+                format!(
+                    "unknown task `{name}`; expected reach, push, slide, pick_place, \
+                     stack, pendulum, bit_flip or driving"
+                ),
+            )
+        })?;
+        if self.n.is_some() {
+            return Err(config_error("n", format!("not an option of `{name}`")));
+        }
+        if task != Task::Stack && self.n_blocks.is_some() {
+            return Err(config_error(
+                "n_blocks",
+                format!("not an option of `{name}`"),
+            ));
+        }
+        let mut config = ArmEnvConfig::for_task(task);
+        config.robot.urdf = self.urdf.clone();
+        if let Some(n_blocks) = self.n_blocks {
+            if n_blocks == 0 || n_blocks > MAX_BLOCKS {
+                return Err(config_error(
+                    "n_blocks",
+                    format!("{n_blocks}; expected 1 ..= {MAX_BLOCKS} blocks"),
+                ));
+            }
+            config.n_blocks = n_blocks;
+        }
+        Ok(Some(config))
+    }
+}
+
 enum Inner {
     Arm(Box<ArmEnv>),
     Other(Box<dyn Env>),
@@ -59,8 +106,14 @@ impl HerdEnv {
                 Ok(())
             }
         };
-        let inner = match name {
-            "pendulum" | "bit_flip" | "driving" => {
+        let inner = match options.arm_config()? {
+            Some(config) => {
+                let mut env = ArmEnv::new(config)?;
+                // The first unseeded reset continues from this seed.
+                env.reset(Some(options.seed));
+                Inner::Arm(Box::new(env))
+            }
+            None => {
                 not_for("n_blocks", options.n_blocks.is_some())?;
                 not_for("urdf", options.urdf.is_some())?;
                 match name {
@@ -86,36 +139,6 @@ impl HerdEnv {
                         )?))
                     }
                 }
-            }
-            _ => {
-                let task: Task = name.parse().map_err(|_| {
-                    config_error(
-                        "task",
-                        format!(
-                            "unknown task `{name}`; expected reach, push, slide, pick_place, \
-                             stack, pendulum, bit_flip or driving"
-                        ),
-                    )
-                })?;
-                not_for("n", options.n.is_some())?;
-                if task != Task::Stack {
-                    not_for("n_blocks", options.n_blocks.is_some())?;
-                }
-                let mut config = ArmEnvConfig::for_task(task);
-                config.robot.urdf = options.urdf.clone();
-                if let Some(n_blocks) = options.n_blocks {
-                    if n_blocks == 0 || n_blocks > MAX_BLOCKS {
-                        return Err(config_error(
-                            "n_blocks",
-                            format!("{n_blocks}; expected 1 ..= {MAX_BLOCKS} blocks"),
-                        ));
-                    }
-                    config.n_blocks = n_blocks;
-                }
-                let mut env = ArmEnv::new(config)?;
-                // The first unseeded reset continues from this seed.
-                env.reset(Some(options.seed));
-                Inner::Arm(Box::new(env))
             }
         };
         let env: &dyn Env = match &inner {

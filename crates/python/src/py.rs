@@ -357,6 +357,7 @@ fn meta_dict<'py>(py: Python<'py>, meta: &DemoMeta) -> PyResult<Bound<'py, PyDic
     dict.set_item("goal_dim", meta.goal_dim)?;
     dict.set_item("action_dim", meta.action_dim)?;
     dict.set_item("step_duration_ns", meta.step_duration_ns)?;
+    dict.set_item("env_config", &meta.env_config)?;
     let generator = PyDict::new(py);
     for (k, v) in &meta.generator {
         generator.set_item(k, v)?;
@@ -469,7 +470,7 @@ fn width(value: &Bound<'_, PyAny>, key: &str, e: usize) -> PyResult<usize> {
 /// Writes episodes (dicts of float32 / bool arrays, as `load_demos` returns them) to an
 /// MCAP demo file for `task`.
 #[pyfunction]
-#[pyo3(signature = (path, task, episodes, n_blocks=None, n=None, urdf=None, overwrite=false))]
+#[pyo3(signature = (path, task, episodes, n_blocks=None, n=None, urdf=None, env_config=None, overwrite=false))]
 #[allow(clippy::too_many_arguments)]
 fn save_demos(
     py: Python<'_>,
@@ -479,6 +480,7 @@ fn save_demos(
     n_blocks: Option<usize>,
     n: Option<usize>,
     urdf: Option<PathBuf>,
+    env_config: Option<String>,
     overwrite: bool,
 ) -> PyResult<(u64, u64, u64)> {
     let options = options(task, n_blocks, n, urdf, 0);
@@ -509,7 +511,16 @@ fn save_demos(
     }
     let seeds: Option<Vec<u64>> = seeds.iter().copied().collect();
     let report = py
-        .detach(|| demos::save(&path, &options, &converted, seeds.as_deref(), overwrite))
+        .detach(|| {
+            demos::save(
+                &path,
+                &options,
+                &converted,
+                seeds.as_deref(),
+                env_config.as_deref(),
+                overwrite,
+            )
+        })
         .map_err(to_py)?;
     Ok((report.episodes, report.steps, report.bytes))
 }

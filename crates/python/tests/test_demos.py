@@ -106,3 +106,47 @@ def test_episodes_recorded_in_python_save_and_load(tmp_path):
     for k in keys:
         for a, b in zip(back[k], demos[k]):
             np.testing.assert_array_equal(a, np.asarray(b, dtype=a.dtype))
+
+
+def test_arm_demos_saved_from_python_record_their_environment_settings(tmp_path):
+    import gymnasium
+
+    env = gymnasium.make("herd/Stack-v0", n_blocks=3)
+    keys = ("obs", "achieved_goal", "desired_goal", "acs", "rewards", "is_success", "terminated")
+    demos = {k: [] for k in keys}
+    demos["truncated"] = []
+    obs, _ = env.reset(seed=5)
+    ep = {k: [] for k in keys}
+    ep["obs"].append(obs["observation"])
+    ep["achieved_goal"].append(obs["achieved_goal"])
+    for _ in range(4):
+        ep["desired_goal"].append(obs["desired_goal"])
+        action = np.array([0.3, 0.0, -0.2, 1.0], dtype=np.float32)
+        obs, reward, terminated, truncated, info = env.step(action)
+        for k, v in (("obs", obs["observation"]), ("achieved_goal", obs["achieved_goal"]), ("acs", action),
+                     ("rewards", reward), ("is_success", info["is_success"] > 0), ("terminated", terminated)):
+            ep[k].append(v)
+    for k in keys:
+        demos[k].append(np.array(ep[k]))
+    demos["truncated"].append(False)
+    out = tmp_path / "stack3.mcap"
+    herd.demos.save(out, demos, task="stack", n_blocks=3)
+    back = herd.demos.load(out)
+    settings = back["meta"]["env_config"]
+    # The settings `cargo xtask train` compares with the run's: the task and its three blocks.
+    assert '"task":"stack"' in settings and '"n_blocks":3' in settings
+    assert back["meta"]["action_mode"] == "cartesian"
+    # Saved again from what was loaded, the file keeps them; demos imported from the
+    # reference's .npz (another simulator) record none, also when saved again.
+    again = tmp_path / "again.mcap"
+    herd.demos.save(again, back)
+    assert herd.demos.load(again)["meta"]["env_config"] == settings
+    imported = herd.demos.from_reference_npz(DATA / "reference_pick_place.npz", task="pick_place")
+    assert imported["meta"]["env_config"] == ""
+    herd.demos.save(tmp_path / "imported.mcap", imported)
+    assert herd.demos.load(tmp_path / "imported.mcap")["meta"]["env_config"] == ""
+    # Settings of another task are refused, naming the field.
+    back["meta"]["env_config"] = settings.replace('"task":"stack"', '"task":"push"')
+    with pytest.raises(herd.HerdError, match="env_config"):
+        herd.demos.save(tmp_path / "bad.mcap", back)
+    assert not (tmp_path / "bad.mcap").exists()

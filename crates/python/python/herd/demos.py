@@ -84,6 +84,12 @@ def save(
 
     ``task`` defaults to ``demos["meta"]["task"]``; an existing ``path`` is refused unless
     ``overwrite=True``. Returns the episodes, steps and bytes written.
+
+    For the arm tasks the file records the environment settings the demos were made under
+    (``meta["env_config"]``), which ``cargo xtask train`` compares with the run's: the settings
+    of the file the demos were loaded from, none for demos imported from the reference's
+    ``.npz`` (made in another simulator), and otherwise those of ``herd.make(task)``'s
+    environment, where demos recorded in Python come from.
     """
     meta = demos.get("meta") or {}
     task = task or meta.get("task")
@@ -94,7 +100,14 @@ def save(
     n = None
     if task == "bit_flip":
         n = int(np.asarray(demos["obs"][0]).shape[-1])  # the number of bits
+    env_config = meta.get("env_config")
     episodes, steps, size = _herd.save_demos(
-        os.fspath(path), task, _episodes(demos), n_blocks=n_blocks, n=n, overwrite=overwrite
+        os.fspath(path),
+        task,
+        _episodes(demos),
+        n_blocks=n_blocks,
+        n=n,
+        env_config=env_config,
+        overwrite=overwrite,
     )
     return {"episodes": episodes, "steps": steps, "bytes": size}
