@@ -3,7 +3,7 @@
 use std::path::Path;
 
 use herd_record::{DemoMeta, DemoWriter, EpisodeKind, WriteReport, sha256_hex};
-use herd_sim::{ActionMode, ArmEnvConfig, Task};
+use herd_sim::{ArmEnvConfig, Task};
 
 use crate::{DemoError, DemoOptions, Generated};
 
@@ -65,39 +65,11 @@ pub fn arm_meta(
     let urdf = config.robot.urdf_source()?;
     meta.robot = urdf.label.display().to_string();
     meta.robot_sha256 = sha256_hex(urdf.text.as_bytes());
-    meta.action_mode = action_mode_name(config.action_mode).into();
+    meta.action_mode = config.action_mode.name().into();
     meta.seed = Some(seed);
     meta.step_duration_ns = (config.physics.control_period * 1e9).round() as u64;
-    meta.env_config = env_config_json(config);
+    meta.env_config = config.recorded_json();
     Ok(meta)
-}
-
-/// The part of an arm config a file of episodes depends on: `config` with the settings that do
-/// not move the arm or the objects put back to their defaults (the reward kind and the success
-/// threshold, which a run recomputes from the goals, and the robot file's path, whose content
-/// [`DemoMeta::robot_sha256`] pins). Two configs with equal recorded configs step the same
-/// actions to the same states.
-pub fn recorded_env_config(config: &ArmEnvConfig) -> ArmEnvConfig {
-    let defaults = ArmEnvConfig::default();
-    let mut recorded = config.clone();
-    recorded.reward = defaults.reward;
-    recorded.distance_threshold = defaults.distance_threshold;
-    recorded.robot.urdf = None;
-    recorded
-}
-
-/// [`recorded_env_config`] as JSON, the `env_config` of the files herd writes.
-pub fn env_config_json(config: &ArmEnvConfig) -> String {
-    // A config of plain numbers, strings, booleans and arrays always serialises.
-    serde_json::to_string(&recorded_env_config(config)).unwrap_or_default()
-}
-
-/// The name of an action mode in a file's metadata (`cartesian`, `joint`).
-pub fn action_mode_name(mode: ActionMode) -> &'static str {
-    match mode {
-        ActionMode::Cartesian => "cartesian",
-        ActionMode::Joint => "joint",
-    }
 }
 
 /// Writes `generated` (made from `config` with `seed` and `options`) to the MCAP demo file

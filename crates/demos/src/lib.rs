@@ -118,9 +118,7 @@ pub use command::{
 };
 pub use demonstrator::{PoorKind, ScriptedDemonstrator};
 pub use error::DemoError;
-pub use file::{
-    action_mode_name, arm_meta, demo_meta, env_config_json, recorded_env_config, write_demo_file,
-};
+pub use file::{arm_meta, demo_meta, write_demo_file};
 pub use generate::{GenerateReport, Generated, episode_seed, generate, generate_with};
 pub use options::DemoOptions;
 pub use params::ScriptParams;

@@ -33,9 +33,9 @@ pub fn meta_for(options: &EnvOptions) -> Result<DemoMeta, EnvError> {
             let robot = config.robot.urdf_source()?;
             meta.robot_sha256 = herd_record::sha256_hex(robot.text.as_bytes());
             meta.robot = robot.label.display().to_string();
-            meta.action_mode = herd_demos::action_mode_name(config.action_mode).into();
+            meta.action_mode = config.action_mode.name().into();
             meta.step_duration_ns = (config.physics.control_period * 1e9).round() as u64;
-            meta.env_config = herd_demos::env_config_json(&config);
+            meta.env_config = config.recorded_json();
             if spec.name == "stack" {
                 meta.generator
                     .insert("n_blocks".into(), config.n_blocks.to_string());
@@ -77,7 +77,7 @@ fn keep_env_config(path: &Path, meta: &mut DemoMeta, given: Option<&str>) -> Res
             meta.task
         )));
     }
-    meta.env_config = herd_demos::env_config_json(&config);
+    meta.env_config = config.recorded_json();
     Ok(())
 }
 
@@ -237,7 +237,7 @@ mod tests {
         let mut config = herd_sim::ArmEnvConfig::for_task(herd_sim::Task::Stack);
         config.n_blocks = 3;
         // What `cargo xtask gen-demos --task stack --n-blocks 3` records.
-        assert_eq!(file.meta.env_config, herd_demos::env_config_json(&config));
+        assert_eq!(file.meta.env_config, config.recorded_json());
         assert_eq!(file.meta.action_mode, "cartesian");
         assert_eq!(file.meta.generator["n_blocks"], "3");
         assert!(file.meta.step_duration_ns > 0);
@@ -247,7 +247,7 @@ mod tests {
         let mut other = config.clone();
         other.physics.control_period *= 2.0;
         let again = dir.path().join("again.mcap");
-        let json = herd_demos::env_config_json(&other);
+        let json = other.recorded_json();
         save(&again, &options, &episodes, None, Some(&json), false).unwrap();
         assert_eq!(load(&again).unwrap().meta.env_config, json);
 
@@ -268,8 +268,7 @@ mod tests {
             message.contains("bad.mcap") && message.contains("env_config"),
             "{message}"
         );
-        let push =
-            herd_demos::env_config_json(&herd_sim::ArmEnvConfig::for_task(herd_sim::Task::Push));
+        let push = herd_sim::ArmEnvConfig::for_task(herd_sim::Task::Push).recorded_json();
         let err = save(&bad, &options, &episodes, None, Some(&push), false).unwrap_err();
         assert!(err.to_string().contains("`push`"), "{err}");
         assert!(!bad.exists());

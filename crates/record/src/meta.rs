@@ -89,7 +89,7 @@ pub struct DemoMeta {
     /// `generator.<key>` metadata entries.
     pub generator: BTreeMap<String, String>,
     /// The environment settings the episodes were recorded with, as JSON (for the arm,
-    /// herd-demos' [`recorded_env_config`](https://docs.rs/herd-demos) of herd-sim's
+    /// herd-sim's [`ArmEnvConfig::recorded`](https://docs.rs/herd-sim) of its
     /// `ArmEnvConfig`: everything that moves the arm and the objects), stored as `env_config`;
     /// empty when unknown (files written before herd recorded it, or by other tools).
     pub env_config: String,

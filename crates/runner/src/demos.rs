@@ -26,7 +26,7 @@ pub struct Demos {
 /// The action-mode name a demo file must carry for this environment.
 pub fn action_mode_name(env: &EnvConfig) -> Option<String> {
     match env {
-        EnvConfig::Arm(arm) => Some(herd_demos::action_mode_name(arm.action_mode).to_string()),
+        EnvConfig::Arm(arm) => Some(arm.action_mode.name().to_string()),
         _ => None,
     }
 }
@@ -104,7 +104,7 @@ fn differences(
 }
 
 /// Refuses a demo file recorded with other environment settings than the run's (the
-/// controller, the physics, the objects: herd-demos' [`herd_demos::recorded_env_config`]),
+/// controller, the physics, the objects: herd-sim's [`herd_sim::ArmEnvConfig::recorded`]),
 /// naming the settings that differ: its actions would not lead to the states it records, and
 /// resets replaying them would start elsewhere. A file that does not record its settings
 /// (written before herd did, or by another tool) is not checked.
@@ -129,8 +129,8 @@ pub fn check_env_config(
              regenerate the demos (`cargo xtask gen-demos`)"
         ))
     })?;
-    let recorded = herd_demos::recorded_env_config(&recorded);
-    let ours = herd_demos::recorded_env_config(arm);
+    let recorded = recorded.recorded();
+    let ours = arm.recorded();
     if recorded == ours {
         return Ok(());
     }

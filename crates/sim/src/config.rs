@@ -21,6 +21,16 @@ pub enum ActionMode {
     Joint,
 }
 
+impl ActionMode {
+    /// The mode's name in config and demo files (`cartesian`, `joint`).
+    pub fn name(self) -> &'static str {
+        match self {
+            ActionMode::Cartesian => "cartesian",
+            ActionMode::Joint => "joint",
+        }
+    }
+}
+
 /// Sparse, dense or step reward, as in config files.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
@@ -108,6 +118,26 @@ impl ArmEnvConfig {
             task,
             ..Default::default()
         }
+    }
+
+    /// The part of this config a file of episodes depends on: the config with the settings that
+    /// do not move the arm or the objects put back to their defaults (the reward kind and the
+    /// success threshold, which a run recomputes from the goals, and the robot file's path,
+    /// whose content a demo file's `robot_sha256` pins). Two configs with equal recorded
+    /// configs step the same actions to the same states.
+    pub fn recorded(&self) -> ArmEnvConfig {
+        let defaults = ArmEnvConfig::default();
+        let mut recorded = self.clone();
+        recorded.reward = defaults.reward;
+        recorded.distance_threshold = defaults.distance_threshold;
+        recorded.robot.urdf = None;
+        recorded
+    }
+
+    /// [`recorded`](Self::recorded) as JSON: the `env_config` metadata of demo files.
+    pub fn recorded_json(&self) -> String {
+        // A config of plain numbers, strings, booleans and arrays always serialises.
+        serde_json::to_string(&self.recorded()).unwrap_or_default()
     }
 
     /// Number of objects on the table: 0 for Reach, `n_blocks` for Stack, 1 otherwise.
