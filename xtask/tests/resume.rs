@@ -166,6 +166,9 @@ n_demos = 3
 demo_batch_size = 4
 reset_fraction = 0.5
 [demos.behaviour_cloning]
+lambda2_half_life = 1.0
+decay_from = 1
+q_filter_from = 2
 "#
         ),
     )

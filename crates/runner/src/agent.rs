@@ -209,6 +209,14 @@ impl Agent {
         }
     }
 
+    /// Replaces the behaviour-cloning weights of a learner that has them on (the schedule of
+    /// `[demos.behaviour_cloning]`); allocation-free.
+    pub fn set_behaviour_cloning(&mut self, bc: herd_learner::BehaviourCloning) {
+        if let Agent::Ddpg { learner, .. } = self {
+            learner.set_behaviour_cloning(Some(bc));
+        }
+    }
+
     /// Switches on Nair et al.'s behaviour cloning and Zuo et al.'s supervised critic loss.
     pub fn configure_demos(
         &mut self,

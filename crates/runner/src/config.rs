@@ -55,7 +55,7 @@ pub struct DemoSettings {
     pub demo_batch_size: Option<usize>,
     /// Behaviour-cloning loss on demo rows; absent = none.
     #[serde(default)]
-    pub behaviour_cloning: Option<BehaviourCloning>,
+    pub behaviour_cloning: Option<BehaviourCloningSettings>,
     /// Fraction of training episodes that start from a state of a demo with that demo's final
     /// achieved goal as the goal \[0\]; in [0, 1]. Needs demo seeds (MCAP files from `gen-demos`).
     #[serde(default)]
@@ -100,6 +100,49 @@ impl Default for GoodThreshold {
         GoodThreshold {
             reward_threshold: -0.5,
         }
+    }
+}
+
+/// Nair et al.'s behaviour cloning: herd-learner's [`BehaviourCloning`] (the weights and the
+/// Q-filter) and the runner's [`BcSchedule`] (when λ2 decays and the filter starts).
+pub type BehaviourCloningSettings = Extended<BehaviourCloning, BcSchedule>;
+
+/// How behaviour cloning changes over a run (runner keys of `[demos.behaviour_cloning]`,
+/// docs/nair.md): the demos teach the first grasps, and later they can hold back a policy
+/// that has become better than them. The defaults keep λ2 and the filter fixed.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct BcSchedule {
+    /// λ2 halves every `lambda2_half_life` epochs from epoch `decay_from` on, smoothly (it is
+    /// set before every cycle); absent = constant λ2; finite, in (0, 1e6].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lambda2_half_life: Option<f32>,
+    /// The epoch λ2 starts to decay at \[0\]; at most 1e9.
+    pub decay_from: u64,
+    /// With `q_filter = true`, the Q-filter acts from this epoch on; before it every demo row
+    /// is cloned, while the critic is still learning what demo actions are worth \[0\]; at most
+    /// 1e9.
+    pub q_filter_from: u64,
+}
+
+impl BehaviourCloningSettings {
+    /// The loss weights in force at `epoch` plus `fraction` (in [0, 1)) of the next epoch.
+    pub fn at(&self, epoch: u64, fraction: f64) -> BehaviourCloning {
+        let BcSchedule {
+            lambda2_half_life,
+            decay_from,
+            q_filter_from,
+        } = self.runner;
+        let mut bc = self.library;
+        if let Some(half_life) = lambda2_half_life {
+            let elapsed = (epoch as f64 + fraction) - decay_from as f64;
+            if elapsed > 0.0 {
+                bc.lambda2 =
+                    (f64::from(bc.lambda2) * 0.5f64.powf(elapsed / f64::from(half_life))) as f32;
+            }
+        }
+        bc.q_filter &= epoch >= q_filter_from;
+        bc
     }
 }
 
@@ -779,7 +822,11 @@ impl TrainConfig {
                     "must be [lo, hi] with 0 <= lo < hi <= 1".into(),
                 );
             }
-            if let Some(bc) = &d.behaviour_cloning {
+            if let Some(Extended {
+                library: bc,
+                runner: schedule,
+            }) = &d.behaviour_cloning
+            {
                 real(
                     "demos.behaviour_cloning.lambda1",
                     bc.lambda1,
@@ -794,6 +841,39 @@ impl TrainConfig {
                     MAX_WEIGHT,
                     false,
                 )?;
+                if let Some(half_life) = schedule.lambda2_half_life {
+                    real(
+                        "demos.behaviour_cloning.lambda2_half_life",
+                        half_life,
+                        0.0,
+                        MAX_WEIGHT,
+                        true,
+                    )?;
+                }
+                at_most(
+                    "demos.behaviour_cloning.decay_from",
+                    schedule.decay_from,
+                    MAX_STEPS,
+                )?;
+                at_most(
+                    "demos.behaviour_cloning.q_filter_from",
+                    schedule.q_filter_from,
+                    MAX_STEPS,
+                )?;
+                if schedule.q_filter_from > 0 && !bc.q_filter {
+                    return fail(
+                        "demos.behaviour_cloning.q_filter_from",
+                        schedule.q_filter_from.to_string(),
+                        "needs q_filter = true (it says when the filter starts)".into(),
+                    );
+                }
+                if schedule.lambda2_half_life.is_none() && schedule.decay_from > 0 {
+                    return fail(
+                        "demos.behaviour_cloning.decay_from",
+                        schedule.decay_from.to_string(),
+                        "needs lambda2_half_life (it says when λ2 starts to decay)".into(),
+                    );
+                }
             }
             if let Some(sc) = &d.supervised_critic {
                 real(
@@ -1223,6 +1303,31 @@ mod tests {
                 "[demos.behaviour_cloning] lambda2 = -1",
             ),
             (
+                "demos.behaviour_cloning",
+                "lambda2_half_life = 0.0",
+                "[demos.behaviour_cloning] lambda2_half_life = 0",
+            ),
+            (
+                "demos.behaviour_cloning",
+                "lambda2_half_life = nan",
+                "[demos.behaviour_cloning] lambda2_half_life = NaN",
+            ),
+            (
+                "demos.behaviour_cloning",
+                "q_filter = false\nq_filter_from = 5",
+                "[demos.behaviour_cloning] q_filter_from = 5: needs q_filter = true",
+            ),
+            (
+                "demos.behaviour_cloning",
+                "decay_from = 5",
+                "[demos.behaviour_cloning] decay_from = 5: needs lambda2_half_life",
+            ),
+            (
+                "demos.behaviour_cloning",
+                "q_filter_from = 2000000000",
+                "[demos.behaviour_cloning] q_filter_from = 2000000000",
+            ),
+            (
                 "demos.supervised_critic",
                 "margin = inf",
                 "[demos.supervised_critic] margin = inf",
@@ -1401,6 +1506,45 @@ mod tests {
             err.contains("t.toml") && err.contains("xi_episodes"),
             "{err}"
         );
+    }
+
+    #[test]
+    fn the_behaviour_cloning_schedule_decays_lambda2_and_starts_the_filter_late() {
+        let arm = "[env]\nkind = \"arm\"\ntask = \"push\"\n[algo]\nkind = \"ddpg\"\n[demos]\nfile = \"d.mcap\"\n";
+        let text = format!(
+            "{arm}[demos.behaviour_cloning]\nlambda2 = 0.008\nlambda2_half_life = 4.0\n\
+             decay_from = 10\nq_filter_from = 3\n"
+        );
+        let c = TrainConfig::from_toml(&text, Path::new("x.toml")).unwrap();
+        let bc = c.demos.as_ref().unwrap().behaviour_cloning.unwrap();
+        assert_eq!(
+            TrainConfig::from_toml(&c.to_toml(), Path::new("y.toml")).unwrap(),
+            c
+        );
+        // Constant until decay_from, then halved every half-life, smoothly within an epoch.
+        assert_eq!(bc.at(0, 0.0).lambda2, 0.008);
+        assert_eq!(bc.at(9, 0.99).lambda2, 0.008);
+        assert_eq!(bc.at(10, 0.0).lambda2, 0.008);
+        assert!((bc.at(14, 0.0).lambda2 - 0.004).abs() < 1e-9);
+        assert!((bc.at(18, 0.0).lambda2 - 0.002).abs() < 1e-9);
+        let (early, late) = (bc.at(12, 0.0).lambda2, bc.at(12, 0.5).lambda2);
+        assert!(
+            0.004 < late && late < early && early < 0.008,
+            "{early} {late}"
+        );
+        // The filter from epoch 3 on; lambda1 untouched throughout.
+        assert!(!bc.at(2, 0.9).q_filter);
+        assert!(bc.at(3, 0.0).q_filter && bc.at(30, 0.0).q_filter);
+        assert_eq!(bc.at(30, 0.0).lambda1, bc.library.lambda1);
+        // Without schedule keys the library's weights hold at every epoch.
+        let plain = TrainConfig::from_toml(
+            &format!("{arm}[demos.behaviour_cloning]\n"),
+            Path::new("p.toml"),
+        )
+        .unwrap();
+        let plain = plain.demos.unwrap().behaviour_cloning.unwrap();
+        assert_eq!(plain.at(0, 0.0), BehaviourCloning::default());
+        assert_eq!(plain.at(1000, 0.5), BehaviourCloning::default());
     }
 
     #[test]

@@ -341,8 +341,13 @@ fn render() -> String {
         Section {
             heading: "`[demos.behaviour_cloning]`",
             intro: "Nair et al.'s actor loss (absent = no behaviour cloning): herd-learner's \
-                    `BehaviourCloning`. `lambda1` and `lambda2` are finite, in [0, 1e6].",
-            fields: library(DDPG_SOURCE, "BehaviourCloning"),
+                    `BehaviourCloning` and the runner's schedule keys. `lambda1` and `lambda2` \
+                    are finite, in [0, 1e6].",
+            fields: [
+                library(DDPG_SOURCE, "BehaviourCloning"),
+                library(RUNNER_SOURCE, "BcSchedule"),
+            ]
+            .concat(),
             defaults: Some(defaults_of(arm, &["demos", "behaviour_cloning"])),
         },
         Section {
@@ -376,7 +381,7 @@ fn render() -> String {
         ("GainsConfig", "`[env.gains]`"),
         ("ObjectsConfig", "`[env.objects]`"),
         ("ControlConfig", "`[env.control]`"),
-        ("BehaviourCloning", "`[demos.behaviour_cloning]`"),
+        ("BehaviourCloningSettings", "`[demos.behaviour_cloning]`"),
         ("SupervisedCriticSettings", "`[demos.supervised_critic]`"),
         ("IntegratedReplaySettings", "`[demos.integrated_replay]`"),
     ]

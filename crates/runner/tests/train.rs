@@ -395,6 +395,50 @@ fn demos_feed_batches_and_files_for_other_tasks_are_refused() {
     );
 }
 
+/// The behaviour-cloning schedule: the Q-filter reports its acceptance only from
+/// `q_filter_from` on, and a decaying λ2 leaves the epochs before `decay_from` as they were
+/// and changes the ones after.
+#[test]
+fn the_behaviour_cloning_schedule_acts_at_the_epochs_it_names() {
+    let dir = tempfile::tempdir().unwrap();
+    let demos = dir.path().join("pendulum.mcap");
+    pendulum_demo_file(&demos, "pendulum", 3);
+    let base = PENDULUM_TINY.replace("n_epochs = 2", "n_epochs = 3");
+    let run = |name: &str, bc: &str| {
+        let c = config(&format!(
+            "{base}\n[demos]\nfile = {demos:?}\n[demos.behaviour_cloning]\n{bc}"
+        ));
+        let dir = dir.path().join(name);
+        train(&c, &dir, &RunOptions::default()).unwrap();
+        let text = std::fs::read_to_string(dir.join("progress.csv")).unwrap();
+        herd_runner::log::ProgressTable::parse(&text).unwrap()
+    };
+    let late = run("late", "q_filter_from = 2\n");
+    let accept = late.column("q_filter_accept").unwrap();
+    assert!(accept[0].is_nan() && accept[1].is_nan(), "{accept:?}");
+    assert!((0.0..=1.0).contains(&accept[2]), "{accept:?}");
+
+    let constant = run("constant", "q_filter = false\n");
+    let decaying = run(
+        "decaying",
+        "q_filter = false\nlambda2_half_life = 0.1\ndecay_from = 1\n",
+    );
+    let (a, b) = (
+        constant.column("bc_loss").unwrap(),
+        decaying.column("bc_loss").unwrap(),
+    );
+    assert_eq!(
+        a[0].to_bits(),
+        b[0].to_bits(),
+        "epoch 0 is before the decay"
+    );
+    assert_ne!(
+        a[2].to_bits(),
+        b[2].to_bits(),
+        "epoch 2 has 1/1000 of lambda2"
+    );
+}
+
 /// Every run file of a directory, sorted.
 fn names(dir: &Path) -> Vec<String> {
     let mut v: Vec<String> = std::fs::read_dir(dir)

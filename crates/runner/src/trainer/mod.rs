@@ -134,7 +134,7 @@ impl Trainer {
             Some(settings) => {
                 let demos = Demos::load(settings, &config.env, &spec)?;
                 agent.configure_demos(
-                    settings.behaviour_cloning,
+                    settings.behaviour_cloning.map(|bc| bc.at(0, 0.0)),
                     settings.supervised_critic.map(|z| z.library),
                 )?;
                 // The reference feeds demo data to the normaliser too.
@@ -488,6 +488,12 @@ impl Trainer {
         }
         if !ready {
             return Ok(());
+        }
+        // Nair et al.'s behaviour cloning, with λ2 and the Q-filter where the schedule has them.
+        if let Some(bc) = self.demos.as_ref().and_then(|(s, _)| s.behaviour_cloning) {
+            let fraction = self.counters.cycle as f64 / self.config.training.n_cycles as f64;
+            self.agent
+                .set_behaviour_cloning(bc.at(self.counters.epoch as u64, fraction));
         }
         // Zuo et al.: the supervised critic loss is active for the first xi episodes.
         let supervised = self
