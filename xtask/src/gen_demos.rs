@@ -15,9 +15,15 @@ const MAX_DRIVING_STEPS: usize = herd_runner::config::MAX_EPISODE_STEPS;
 #[derive(Args)]
 pub struct GenDemosArgs {
     /// `reach`, `push`, `slide`, `pick_place`, `stack`, or `driving` (the driving
-    /// track's hand-coded driver, for Zuo et al.'s experiment).
+    /// track's hand-coded driver, for Zuo et al.'s experiment), with the task's default
+    /// settings. Either this or `--config`.
+    #[arg(long, required_unless_present = "config", conflicts_with = "config")]
+    task: Option<String>,
+    /// A training config (TOML, `base` chains followed): the demos are made in its `[env]`,
+    /// with every setting it gives (blocks, controller, observation), so the file is the one
+    /// `train` with that config accepts (and would generate if it were missing).
     #[arg(long)]
-    task: String,
+    config: Option<PathBuf>,
     /// Episodes to generate, 1..=100000 (all are held in memory before the file is written).
     #[arg(long, default_value_t = 100)]
     n: usize,
@@ -58,6 +64,7 @@ pub struct GenDemosArgs {
 pub fn run(args: GenDemosArgs) -> Result<()> {
     let GenDemosArgs {
         task,
+        config,
         n,
         out,
         seed,
@@ -90,7 +97,23 @@ pub fn run(args: GenDemosArgs) -> Result<()> {
     if let Some(parent) = out.parent() {
         std::fs::create_dir_all(parent)?;
     }
-    let mut source = herd_runner::record::DemoSource::by_name(&task, driving_steps)?;
+    let mut source = match (&task, &config) {
+        (Some(task), _) => herd_runner::record::DemoSource::by_name(task, driving_steps)?,
+        (None, Some(path)) => {
+            anyhow::ensure!(
+                n_blocks.is_none(),
+                "--n-blocks applies to --task (with --config the config's `[env] n_blocks` counts)"
+            );
+            let cfg = herd_runner::config::TrainConfig::load(path)?;
+            herd_runner::record::DemoSource::for_env(&cfg.env).ok_or_else(|| {
+                anyhow::anyhow!(
+                    "{}: no demonstrator exists for this config's environment",
+                    path.display()
+                )
+            })?
+        }
+        (None, None) => anyhow::bail!("give --task or --config"),
+    };
     if let Some(n_blocks) = n_blocks {
         match &mut source {
             herd_runner::record::DemoSource::Scripted(config)

@@ -162,6 +162,44 @@ fn gen_demos_takes_n_blocks_for_stack_only_and_within_its_range() {
 }
 
 #[test]
+fn gen_demos_with_a_config_makes_the_demos_in_its_environment() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("target.mcap");
+    let path = out.to_str().unwrap();
+    // Stack-2 with the commanded tool target observed: 40 + 3 values.
+    let config = "configs/experiments/stack2_bc_100demos_focus_target.toml";
+    for (extra, says) in [
+        (&["--task", "stack"][..], "cannot be used with"),
+        (&["--n-blocks", "3"][..], "--n-blocks applies to --task"),
+    ] {
+        let mut args = vec!["gen-demos", "--config", config, "--out", path];
+        args.extend_from_slice(extra);
+        let refused = xtask(&args);
+        assert!(!refused.status.success());
+        assert!(stderr(&refused).contains(says), "{}", stderr(&refused));
+    }
+    let neither = xtask(&["gen-demos", "--out", path]);
+    assert!(!neither.status.success());
+    assert!(!out.exists(), "nothing written for refused arguments");
+    let made = xtask(&[
+        "gen-demos",
+        "--config",
+        config,
+        "--n",
+        "1",
+        "--threads",
+        "1",
+        "--out",
+        path,
+    ]);
+    assert!(made.status.success(), "{}", stderr(&made));
+    let inspect = xtask(&["inspect", path]);
+    assert!(inspect.status.success(), "{}", stderr(&inspect));
+    let text = String::from_utf8_lossy(&inspect.stdout);
+    assert!(text.contains("observation 43, goal 6, action 4"), "{text}");
+}
+
+#[test]
 fn eval_never_records_over_its_checkpoint_and_refuses_existing_files_and_zero_episodes() {
     let dir = tempfile::tempdir().unwrap();
     // The checks come before the checkpoint is read, so any file stands in for it.

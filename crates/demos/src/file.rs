@@ -22,11 +22,7 @@ pub fn demo_meta(
     } else {
         config.object_count()
     };
-    let observation_dim = if config.task == Task::Reach {
-        10
-    } else {
-        10 + 15 * config.object_count()
-    };
+    let observation_dim = config.observation_dim();
     let mut meta = arm_meta(
         config,
         [observation_dim, 3 * points, 4],

@@ -2,7 +2,8 @@
 //! `[grip_pos(3), object_pos(3n), object_rel_pos(3n), fingers(2), object_rot(3n),
 //! object_velp(3n), object_velr(3n), grip_velp(3), finger_vel(2)]`; Reach:
 //! `[grip_pos(3), fingers(2), grip_velp(3), finger_vel(2)]`. Velocities are per step (m per
-//! 0.04 s), `object_velp` relative to the gripper.
+//! 0.04 s), `object_velp` relative to the gripper. With `observe_tool_target` three values
+//! follow (the commanded tool target relative to the gripper), which the view skips.
 
 /// A borrowed view of one observation.
 #[derive(Debug, Clone, Copy)]
@@ -17,9 +18,11 @@ fn v3(s: &[f32]) -> [f64; 3] {
 }
 
 impl<'a> ObsView<'a> {
-    /// `None` when the length fits no layout (`10` for Reach, `10 + 15 n` otherwise).
+    /// `None` when the length fits no layout (`10` for Reach, `10 + 15 n` otherwise, each
+    /// possibly followed by the tool target's 3 values).
     pub fn new(values: &'a [f32], has_objects: bool) -> Option<Self> {
-        if values.len() < 10 || !(values.len() - 10).is_multiple_of(15) {
+        let extra = herd_sim::TOOL_TARGET_DIM;
+        if values.len() < 10 || ![0, extra].contains(&((values.len() - 10) % 15)) {
             return None;
         }
         let objects = (values.len() - 10) / 15;

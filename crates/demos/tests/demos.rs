@@ -124,6 +124,30 @@ fn the_demonstrator_is_a_policy_reading_only_the_observation() {
     assert!(generated.episodes[0].success());
 }
 
+#[test]
+fn with_the_tool_target_observed_the_demonstrator_acts_the_same() {
+    // The script reads the Fetch part of the observation: the three appended values change
+    // neither its actions nor its episodes' other values, and the file's layout says them.
+    let plain = config(Task::Stack);
+    let mut observed = plain.clone();
+    observed.observe_tool_target = true;
+    let a = generate(&plain, 2, 5, &no_scene(), 1, None).unwrap();
+    let b = generate(&observed, 2, 5, &no_scene(), 1, None).unwrap();
+    let dim = plain.observation_dim();
+    assert_eq!(
+        b.episodes[0].observation_dim,
+        dim + herd_sim::TOOL_TARGET_DIM
+    );
+    for (x, y) in a.episodes.iter().zip(&b.episodes) {
+        assert_eq!(x.len(), y.len());
+        assert!(y.success());
+        for t in 0..x.len() {
+            assert_eq!(x.action(t), y.action(t), "step {t}");
+            assert_eq!(x.observation(t), &y.observation(t)[..dim], "step {t}");
+        }
+    }
+}
+
 fn temp(name: &str) -> (tempfile::TempDir, PathBuf) {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join(name);

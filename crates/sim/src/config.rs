@@ -56,6 +56,10 @@ impl From<RewardConfig> for RewardKind {
     }
 }
 
+/// Values `observe_tool_target` appends to the observation (the commanded tool target minus
+/// the gripper position, x y z).
+pub const TOOL_TARGET_DIM: usize = 3;
+
 /// Whether `v` is a number above zero (NaN is not).
 fn positive(v: f64) -> bool {
     v > 0.0
@@ -80,6 +84,13 @@ pub struct ArmEnvConfig {
     pub extra_steps_per_block: usize,
     /// Success / sparse-reward distance threshold, metres. Default 0.05 (Fetch).
     pub distance_threshold: f64,
+    /// Append the controller's commanded tool target, relative to the gripper (3 values,
+    /// metres), to the end of the observation. The Cartesian controller keeps a target that
+    /// leads the hand by up to `control.max_lead` (the hand lags its command while it
+    /// accelerates); Fetch's observation shows where the hand is, this shows where it is
+    /// going. Default false (Fetch's layout). In joint mode the target is the gripper, so the
+    /// values are 0.
+    pub observe_tool_target: bool,
     /// The robot description.
     pub robot: RobotConfig,
     /// Physics stepping.
@@ -102,6 +113,7 @@ impl Default for ArmEnvConfig {
             max_episode_steps: 50,
             extra_steps_per_block: 50,
             distance_threshold: 0.05,
+            observe_tool_target: false,
             robot: RobotConfig::default(),
             physics: PhysicsConfig::default(),
             gains: GainsConfig::default(),
@@ -147,6 +159,22 @@ impl ArmEnvConfig {
             Task::Stack => self.n_blocks,
             _ => 1,
         }
+    }
+
+    /// Values of an observation: Fetch's layout (10 for Reach, `10 + 15 n` for `n` objects,
+    /// docs/fetch-tasks.md), plus [`TOOL_TARGET_DIM`] with `observe_tool_target`.
+    pub fn observation_dim(&self) -> usize {
+        let fetch = if self.task == Task::Reach {
+            10
+        } else {
+            10 + 15 * self.object_count()
+        };
+        fetch
+            + if self.observe_tool_target {
+                TOOL_TARGET_DIM
+            } else {
+                0
+            }
     }
 
     /// Episode limit: `max_episode_steps`, plus `extra_steps_per_block` per block beyond the

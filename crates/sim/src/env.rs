@@ -43,7 +43,8 @@ pub(crate) struct TaskState {
 /// object_rel_pos(3n), fingers(2), object_rot(3n), object_velp(3n), object_velr(3n),
 /// grip_velp(3), finger_vel(2)]` (25-d for one object, `10 + 15 n` for Stack), for Reach
 /// `[grip_pos, fingers, grip_velp, finger_vel]` (10-d); velocities are multiplied by the step
-/// time, `object_velp` is relative to the gripper, rotations are XYZ Euler angles.
+/// time, `object_velp` is relative to the gripper, rotations are XYZ Euler angles. With
+/// `observe_tool_target` the commanded tool target relative to the gripper follows (3 more).
 pub struct ArmEnv {
     config: ArmEnvConfig,
     spec: EnvSpec,
@@ -152,12 +153,7 @@ impl ArmEnv {
             threshold: config.distance_threshold as f32,
             kind: RewardKind::from(config.reward),
         };
-        let n = config.object_count();
-        let observation_dim = if config.task == Task::Reach {
-            10
-        } else {
-            10 + 15 * n
-        };
+        let observation_dim = config.observation_dim();
         let action_dim = match config.action_mode {
             ActionMode::Cartesian => 4,
             ActionMode::Joint => dof + 1,
@@ -495,6 +491,7 @@ impl ArmEnv {
             obs.extend_from_slice(&fingers);
             obs.extend_from_slice(&grip_velp);
             obs.extend_from_slice(&finger_vel);
+            self.extend_tool_target(&mut obs, grip);
             return (
                 obs.iter().map(|&v| v as f32).collect(),
                 grip.iter().map(|&v| v as f32).collect(),
@@ -519,12 +516,20 @@ impl ArmEnv {
         }
         obs.extend_from_slice(&grip_velp);
         obs.extend_from_slice(&finger_vel);
+        self.extend_tool_target(&mut obs, grip);
         let achieved = objects
             .iter()
             .flat_map(|o| o.position)
             .map(|v| v as f32)
             .collect();
         (obs.iter().map(|&v| v as f32).collect(), achieved)
+    }
+
+    /// `observe_tool_target`'s values: the commanded tool target relative to the gripper.
+    fn extend_tool_target(&self, obs: &mut Vec<f64>, grip: [f64; 3]) {
+        if self.config.observe_tool_target {
+            obs.extend(sub(self.state.tool_target, grip));
+        }
     }
 
     fn gripper_command(&self, value: f32) -> f64 {

@@ -168,7 +168,7 @@ mod world;
 pub use avoid::Clearance;
 pub use config::{
     ActionMode, ArmEnvConfig, ControlConfig, GainsConfig, ObjectsConfig, PANDA_URDF,
-    PANDA_URDF_LABEL, PhysicsConfig, RewardConfig, RobotConfig, UrdfSource,
+    PANDA_URDF_LABEL, PhysicsConfig, RewardConfig, RobotConfig, TOOL_TARGET_DIM, UrdfSource,
 };
 pub use env::ArmEnv;
 pub use error::SimError;

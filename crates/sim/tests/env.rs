@@ -5,6 +5,7 @@ mod common;
 
 use common::*;
 use herd_core::{ActionSpace, Env};
+use herd_sim::vec3::sub;
 use herd_sim::{ActionMode, ArmEnv, Snapshot, Task};
 
 #[test]
@@ -44,6 +45,39 @@ fn dimensions_follow_the_fetch_layout() {
             assert!((o.observation[rel] - (p[0] - g[0]) as f32).abs() < 1e-6);
             assert_eq!(&o.achieved_goal[..3], &o.observation[3..6]);
         }
+    }
+}
+
+#[test]
+fn observing_the_tool_target_appends_its_lead_and_changes_nothing_else() {
+    for task in [Task::Reach, Task::Stack] {
+        let mut plain = env(task);
+        let mut config = common::config(task);
+        config.observe_tool_target = true;
+        let mut with = ArmEnv::new(config).unwrap();
+        let dim = plain.spec().observation_dim;
+        assert_eq!(with.spec().observation_dim, dim + herd_sim::TOOL_TARGET_DIM);
+        assert_eq!(with.spec().observation_dim, with.config().observation_dim());
+        let (a, b) = (plain.reset(Some(3)), with.reset(Some(3)));
+        assert_eq!(a.observation[..], b.observation[..dim], "{task}");
+        let mut lcg = Lcg(4);
+        let mut largest = 0.0f32;
+        for t in 0..40 {
+            let action = lcg.action(4);
+            let (a, b) = (plain.step(&action).obs, with.step(&action).obs);
+            assert_eq!(a.observation[..], b.observation[..dim], "{task} step {t}");
+            assert_eq!(
+                (a.achieved_goal, a.desired_goal),
+                (b.achieved_goal, b.desired_goal)
+            );
+            let lead = sub(with.tool_target(), with.gripper_position());
+            for (k, l) in lead.iter().enumerate() {
+                assert_eq!(b.observation[dim + k], *l as f32, "{task} step {t}");
+                largest = largest.max(b.observation[dim + k].abs());
+            }
+        }
+        // The hand lags its command under random actions: the values are not all zero.
+        assert!(largest > 1e-3, "{task}: largest lead {largest}");
     }
 }
 
