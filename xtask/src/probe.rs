@@ -19,6 +19,10 @@ pub struct ProbeArgs {
     /// Demo states drawn (each costs two rollouts to the end of its episode).
     #[arg(long, default_value_t = 200)]
     states: usize,
+    /// Draw the states from the run's training demos only (its config's first `n_demos`
+    /// episodes) [every episode of the file]: the critic's fit, not its generalisation.
+    #[arg(long)]
+    training_demos: bool,
     /// Seed of the draw.
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -39,12 +43,13 @@ pub fn run(args: ProbeArgs) -> Result<()> {
         args.demos.as_deref(),
         args.states,
         args.seed,
+        args.training_demos,
     )?;
     if args.json {
         return crate::output::print(serde_json::to_string(&p)?);
     }
     crate::output::print(format_args!(
-        "{}: {} demo states of {} (seed {}), γ = {}\n\
+        "{}: {} demo states of {} ({} {}episodes, seed {}), γ = {}\n\
          filter keeps BC (Q(s,a_E) > Q(s,π(s))): {:.3}\n\
          truly better: demo action {:.3}, policy action {:.3}, tie {:.3}; critic agrees on {:.3} of the non-ties\n\
          critic bias / mean |error|: demo actions {:+.3} / {:.3}, policy actions {:+.3} / {:.3}\n\
@@ -52,6 +57,12 @@ pub fn run(args: ProbeArgs) -> Result<()> {
         p.checkpoint.display(),
         p.states,
         p.demos.display(),
+        p.episodes,
+        if p.training_demos_only {
+            "training "
+        } else {
+            ""
+        },
         args.seed,
         p.gamma,
         p.accept_rate,

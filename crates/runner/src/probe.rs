@@ -45,6 +45,10 @@ pub struct QFilterProbe {
     pub demos: PathBuf,
     /// Demo states probed.
     pub states: usize,
+    /// Demo episodes the states were drawn from.
+    pub episodes: usize,
+    /// Whether they were only the run's training demos (the config's first `n_demos`).
+    pub training_demos_only: bool,
     /// Discount of the returns (the learner's `γ`).
     pub gamma: f32,
     /// Fraction of states where the filter keeps the BC term: `Q(s, a_E) > Q(s, π(s))`.
@@ -79,14 +83,18 @@ pub struct QFilterProbe {
 }
 
 /// Probes the critic of `checkpoint_path` at `states` demo states drawn with `seed` from
-/// `demo_file` (default: the demo file of the checkpoint's config). The checkpoint must be a
-/// DDPG or TD3 policy of a goal environment, and the demo file must carry the generator seed of
-/// each episode (files of `cargo xtask gen-demos` do).
+/// `demo_file` (default: the demo file of the checkpoint's config): from every episode of the
+/// file, or with `training_demos_only` from the episodes the run trained on (the config's
+/// first `n_demos`; all of them when it names no count), which tells fit from
+/// generalisation. The checkpoint must be a DDPG or TD3 policy of a goal environment, and the
+/// demo file must carry the generator seed of each episode (files of `cargo xtask gen-demos`
+/// do).
 pub fn probe_q_filter(
     checkpoint_path: &Path,
     demo_file: Option<&Path>,
     states: usize,
     seed: u64,
+    training_demos_only: bool,
 ) -> Result<QFilterProbe, RunError> {
     let start = Instant::now();
     let ckpt = checkpoint::load(checkpoint_path)?;
@@ -121,8 +129,11 @@ pub fn probe_q_filter(
     if let Some(file) = demo_file {
         settings.file = file.to_path_buf();
     }
-    // Every episode may be drawn; the seeds are needed for the replays.
-    settings.n_demos = None;
+    // Every episode may be drawn unless only the training demos are asked for; the seeds are
+    // needed for the replays.
+    if !training_demos_only {
+        settings.n_demos = None;
+    }
     settings.reset_fraction = 1.0;
     settings.reset_window = [0.0, 1.0];
     let mut rollouts = build_rollouts(config, 2 * STATES_PER_ROUND, seed)?;
@@ -224,6 +235,8 @@ pub fn probe_q_filter(
         checkpoint: checkpoint_path.to_path_buf(),
         demos: settings.file.clone(),
         states,
+        episodes: demos.episodes.len(),
+        training_demos_only,
         gamma,
         accept_rate: sums.accepted / n,
         demo_better_rate: sums.demo_better / n,

@@ -34,6 +34,7 @@ n_test_rollouts = 1
 seed = 5
 [demos]
 file = {demos:?}
+n_demos = 2
 demo_batch_size = 8
 [demos.behaviour_cloning]
 q_filter = true
@@ -61,8 +62,13 @@ fn probe_figures_are_consistent_repeatable_and_refuse_foreign_demos() {
     train(&tiny_reach(&demos), &run, &RunOptions::default()).unwrap();
     let ckpt = run.join("latest.safetensors");
 
-    let p = probe_q_filter(&ckpt, None, 7, 2).unwrap();
+    let p = probe_q_filter(&ckpt, None, 7, 2, false).unwrap();
     assert_eq!(p.states, 7);
+    // The run trained on the first 2 of the file's 3 demos: every episode is drawn from
+    // unless only the training demos are asked for.
+    assert_eq!((p.episodes, p.training_demos_only), (3, false));
+    let fit = probe_q_filter(&ckpt, None, 7, 2, true).unwrap();
+    assert_eq!((fit.episodes, fit.training_demos_only), (2, true));
     assert_eq!(p.demos, demos);
     assert!((p.gamma - (1.0 - 1.0 / 50.0)).abs() < 1e-6, "γ {}", p.gamma);
     for (name, rate) in [
@@ -83,12 +89,12 @@ fn probe_figures_are_consistent_repeatable_and_refuse_foreign_demos() {
     assert!(p.mean_return_gap <= 1.0 / (1.0 - p.gamma as f64));
 
     // The same draw gives the same figures; another seed draws other states.
-    let again = probe_q_filter(&ckpt, None, 7, 2).unwrap();
+    let again = probe_q_filter(&ckpt, None, 7, 2, false).unwrap();
     assert_eq!(
         (p.accept_rate, p.demo_q_bias, p.policy_q_bias),
         (again.accept_rate, again.demo_q_bias, again.policy_q_bias)
     );
-    let other = probe_q_filter(&ckpt, None, 7, 3).unwrap();
+    let other = probe_q_filter(&ckpt, None, 7, 3, false).unwrap();
     assert_ne!(p.demo_q_bias, other.demo_q_bias);
 
     // Demos made under other motor gains do not replay to their recorded states.
@@ -96,14 +102,14 @@ fn probe_figures_are_consistent_repeatable_and_refuse_foreign_demos() {
     soft.gains.arm_stiffness *= 0.5;
     let foreign = dir.path().join("soft.mcap");
     demo_file(&foreign, &soft, 2);
-    let err = probe_q_filter(&ckpt, Some(&foreign), 3, 0)
+    let err = probe_q_filter(&ckpt, Some(&foreign), 3, 0, false)
         .expect_err("foreign demos are refused")
         .to_string();
     assert!(
         err.contains(&foreign.display().to_string()),
         "`{err}` does not name the demo file"
     );
-    assert!(probe_q_filter(&ckpt, None, 0, 0).is_err());
+    assert!(probe_q_filter(&ckpt, None, 0, 0, false).is_err());
 }
 
 #[test]
