@@ -15,6 +15,16 @@
 //! commanded closed while the gripper is low and within 6 cm of it horizontally) with the
 //! median closest offset of those attempts, and those that end with the fingers closed on
 //! nothing (opening under 1 cm) and the gripper more than 5 cm above block 1's start height.
+//! Of the episodes that lift block 1 after placing block 0 but do not end with it at its goal,
+//! it says where block 1 ends: it reached its goal and left it again, it is still held (the
+//! gripper within 3 cm of it, above its start height), it lies at its start height (dropped),
+//! or elsewhere (on or against the tower, off its spot), with the median horizontal distance
+//! from its goal, and how many of them end with block 0 off its goal; and for the episodes
+//! that release block 1 at its goal (the fingers opened wider than a block after it first got
+//! there), its horizontal offset from block 0's centre at that moment, for those where it
+//! stayed and those where it left.
+//! Files with the commanded tool target observed (`[env] observe_tool_target`, 3 more values
+//! at the end) read the same.
 
 use herd_record::{Expect, ReadMode, read_demo_file};
 
@@ -24,6 +34,9 @@ const LOW: f32 = 0.03;
 const GRASP_NEAR: f32 = 0.06;
 const EMPTY: f32 = 0.01;
 const HIGH: f32 = 0.05;
+const HOLD: f32 = 0.03;
+/// Finger opening (sum of both fingers) beyond a block's 5 cm width: released.
+const RELEASED: f32 = 0.056;
 
 fn dist(a: &[f32], b: &[f32]) -> f32 {
     a.iter()
@@ -54,9 +67,9 @@ fn main() {
         }
     };
     let m = &file.meta;
-    if m.task != "stack" || m.goal_dim != 6 || m.observation_dim != 40 {
+    if m.task != "stack" || m.goal_dim != 6 || ![40, 43].contains(&m.observation_dim) {
         eprintln!(
-            "{path}: expected a Stack-2 file (task `stack`, goal_dim 6, observation_dim 40), found task `{}`, goal_dim {}, observation_dim {}",
+            "{path}: expected a Stack-2 file (task `stack`, goal_dim 6, observation_dim 40 or 43), found task `{}`, goal_dim {}, observation_dim {}",
             m.task, m.goal_dim, m.observation_dim
         );
         std::process::exit(1);
@@ -67,6 +80,11 @@ fn main() {
     let mut far_at_end = Vec::new();
     let (mut placed_at, mut lifted_at) = (Vec::new(), Vec::new());
     let (mut missed_grasps, mut no_grasp, mut empty_high) = (Vec::new(), 0, 0);
+    // Lifted, not placed: reached the goal and left it, held, dropped, elsewhere.
+    let (mut left_goal, mut held, mut dropped, mut elsewhere) = (0, 0, 0, 0);
+    let (mut lost_off_goal, mut lost_block0) = (Vec::new(), 0);
+    // Block 1's horizontal offset from block 0 when released at its goal: it stayed, it left.
+    let (mut release_stayed, mut release_left) = (Vec::new(), Vec::new());
     for episode in &file.episodes {
         let t_end = episode.len();
         let goal = episode.desired_goal(t_end - 1);
@@ -113,7 +131,42 @@ fn main() {
             Some(s) => {
                 lifted_at.push(s as f32 / t_end as f32);
                 lifted += 1;
-                lifted_not_placed += (!at_end[1]) as usize;
+                // The release of block 1 at its goal: the first step after it first reaches
+                // the goal with the fingers open wider than a block.
+                let release = (s..=t_end)
+                    .find(|&r| dist(&episode.observation(r)[6..9], &goal[3..6]) < THRESHOLD)
+                    .and_then(|first| {
+                        (first..=t_end).find(|&r| {
+                            let o = episode.observation(r);
+                            o[15] + o[16] > RELEASED
+                        })
+                    });
+                if let Some(r) = release {
+                    let o = episode.observation(r);
+                    let offset = (o[6] - o[3]).hypot(o[7] - o[4]);
+                    if at_end[1] {
+                        release_stayed.push(offset);
+                    } else {
+                        release_left.push(offset);
+                    }
+                }
+                if !at_end[1] {
+                    lifted_not_placed += 1;
+                    let b = &end[6..9];
+                    let reached = (s..=t_end)
+                        .any(|r| dist(&episode.observation(r)[6..9], &goal[3..6]) < THRESHOLD);
+                    if reached {
+                        left_goal += 1;
+                    } else if dist(&end[0..3], b) < HOLD && b[2] > start_z + LIFT {
+                        held += 1;
+                    } else if b[2] < start_z + LIFT {
+                        dropped += 1;
+                    } else {
+                        elsewhere += 1;
+                    }
+                    lost_off_goal.push((b[0] - goal[3]).hypot(b[1] - goal[4]));
+                    lost_block0 += (!at_end[0]) as usize;
+                }
             }
             None => {
                 never_lifted += 1;
@@ -148,6 +201,17 @@ fn main() {
     println!(
         "after that, block 1 lifted: {lifted} ({:.2}), of them not at its goal at the end: {lifted_not_placed}",
         frac(lifted)
+    );
+    println!(
+        "  of them: reached its goal and left it {left_goal}, still held {held}, dropped to its start height {dropped}, elsewhere {elsewhere}; horizontal distance from its goal, median {}; block 0 off its goal at the end {lost_block0}",
+        median(lost_off_goal).map_or("-".into(), |v| format!("{v:.3} m"))
+    );
+    println!(
+        "  block 1 released at its goal, offset from block 0's centre (median): it stayed {} ({}), it left {} ({})",
+        release_stayed.len(),
+        median(release_stayed.clone()).map_or("-".into(), |v| format!("{v:.3} m")),
+        release_left.len(),
+        median(release_left.clone()).map_or("-".into(), |v| format!("{v:.3} m"))
     );
     println!(
         "block 0 placed but block 1 never lifted: {never_lifted} ({:.2}); gripper to block 1 at the end, median {}",
