@@ -13,6 +13,13 @@ fn stderr(output: &Output) -> String {
     String::from_utf8_lossy(&output.stderr).into_owned()
 }
 
+/// `xtask inspect path`'s summary; the test fails unless it succeeds.
+fn inspect(path: &str) -> String {
+    let output = xtask(&["inspect", path]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    String::from_utf8_lossy(&output.stdout).into_owned()
+}
+
 fn gen_demos(out: &Path, extra: &[&str]) -> Output {
     let mut args = vec![
         "gen-demos",
@@ -154,9 +161,7 @@ fn gen_demos_takes_n_blocks_for_stack_only_and_within_its_range() {
     assert!(made.status.success(), "{}", stderr(&made));
     let summary: serde_json::Value = serde_json::from_slice(&made.stdout).unwrap();
     assert_eq!(summary["episodes"], 1);
-    let inspect = xtask(&["inspect", path]);
-    assert!(inspect.status.success(), "{}", stderr(&inspect));
-    let text = String::from_utf8_lossy(&inspect.stdout);
+    let text = inspect(path);
     assert!(text.contains("observation 55, goal 9, action 4"), "{text}");
     assert!(text.contains("n_blocks = 3"), "{text}");
 }
@@ -193,9 +198,7 @@ fn gen_demos_with_a_config_makes_the_demos_in_its_environment() {
         path,
     ]);
     assert!(made.status.success(), "{}", stderr(&made));
-    let inspect = xtask(&["inspect", path]);
-    assert!(inspect.status.success(), "{}", stderr(&inspect));
-    let text = String::from_utf8_lossy(&inspect.stdout);
+    let text = inspect(path);
     assert!(text.contains("observation 43, goal 6, action 4"), "{text}");
 }
 
