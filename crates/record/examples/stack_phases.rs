@@ -133,14 +133,14 @@ fn main() {
                 lifted += 1;
                 // The release of block 1 at its goal: the first step after it first reaches
                 // the goal with the fingers open wider than a block.
-                let release = (s..=t_end)
-                    .find(|&r| dist(&episode.observation(r)[6..9], &goal[3..6]) < THRESHOLD)
-                    .and_then(|first| {
-                        (first..=t_end).find(|&r| {
-                            let o = episode.observation(r);
-                            o[15] + o[16] > RELEASED
-                        })
-                    });
+                let first_at_goal = (s..=t_end)
+                    .find(|&r| dist(&episode.observation(r)[6..9], &goal[3..6]) < THRESHOLD);
+                let release = first_at_goal.and_then(|first| {
+                    (first..=t_end).find(|&r| {
+                        let o = episode.observation(r);
+                        o[15] + o[16] > RELEASED
+                    })
+                });
                 if let Some(r) = release {
                     let o = episode.observation(r);
                     let offset = (o[6] - o[3]).hypot(o[7] - o[4]);
@@ -153,9 +153,7 @@ fn main() {
                 if !at_end[1] {
                     lifted_not_placed += 1;
                     let b = &end[6..9];
-                    let reached = (s..=t_end)
-                        .any(|r| dist(&episode.observation(r)[6..9], &goal[3..6]) < THRESHOLD);
-                    if reached {
+                    if first_at_goal.is_some() {
                         left_goal += 1;
                     } else if dist(&end[0..3], b) < HOLD && b[2] > start_z + LIFT {
                         held += 1;
