@@ -49,9 +49,10 @@ pub struct GenDemosArgs {
     /// Keep only successful episodes.
     #[arg(long)]
     only_successful: bool,
-    /// Episode length of `--task driving` (the env's `max_steps`).
-    #[arg(long, default_value_t = 1000)]
-    driving_steps: usize,
+    /// Episode length of `--task driving` (the env's `max_steps`), 1..=100000 [1000]; with
+    /// `--config` the config's `[env] max_steps` counts.
+    #[arg(long)]
+    driving_steps: Option<usize>,
     /// Number of blocks of `--task stack`, 1..=6 (default 2; episodes are 50 steps plus 50
     /// per block beyond the first).
     #[arg(long)]
@@ -82,10 +83,17 @@ pub fn run(args: GenDemosArgs) -> Result<()> {
         (1..=MAX_EPISODES).contains(&n),
         "--n {n}: must be in 1..={MAX_EPISODES}"
     );
-    anyhow::ensure!(
-        (1..=MAX_DRIVING_STEPS).contains(&driving_steps),
-        "--driving-steps {driving_steps}: must be in 1..={MAX_DRIVING_STEPS}"
-    );
+    if let Some(steps) = driving_steps {
+        anyhow::ensure!(
+            (1..=MAX_DRIVING_STEPS).contains(&steps),
+            "--driving-steps {steps}: must be in 1..={MAX_DRIVING_STEPS}"
+        );
+        anyhow::ensure!(
+            task.as_deref() == Some("driving"),
+            "--driving-steps applies to --task driving only (with --config the config's \
+             `[env] max_steps` counts)"
+        );
+    }
     crate::output::check_target(&out, "--out", overwrite, &[])?;
     let options = herd_demos::DemoOptions {
         action_noise,
@@ -98,7 +106,9 @@ pub fn run(args: GenDemosArgs) -> Result<()> {
         std::fs::create_dir_all(parent)?;
     }
     let mut source = match (&task, &config) {
-        (Some(task), _) => herd_runner::record::DemoSource::by_name(task, driving_steps)?,
+        (Some(task), _) => {
+            herd_runner::record::DemoSource::by_name(task, driving_steps.unwrap_or(1000))?
+        }
         (None, Some(path)) => {
             anyhow::ensure!(
                 n_blocks.is_none(),

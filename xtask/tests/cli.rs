@@ -176,6 +176,10 @@ fn gen_demos_with_a_config_makes_the_demos_in_its_environment() {
     for (extra, says) in [
         (&["--task", "stack"][..], "cannot be used with"),
         (&["--n-blocks", "3"][..], "--n-blocks applies to --task"),
+        (
+            &["--driving-steps", "200"][..],
+            "--driving-steps applies to --task driving only",
+        ),
     ] {
         let mut args = vec!["gen-demos", "--config", config, "--out", path];
         args.extend_from_slice(extra);
