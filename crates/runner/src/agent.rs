@@ -130,6 +130,7 @@ impl Agent {
                     normalize,
                     td3,
                     focus_features: _,
+                    focus_below: _,
                 },
                 ActionSpace::Continuous { dim, max_u },
             ) => {

@@ -321,6 +321,11 @@ pub enum AlgoConfig {
         /// the row is trained or acted with (after relabelling) [false] (docs/harder-tasks.md).
         #[serde(default)]
         focus_features: bool,
+        /// With `focus_features`: also append the focus block's position relative to the top
+        /// of the block beneath it in the tower (zeros for the bottom block) [false]
+        /// (docs/harder-tasks.md).
+        #[serde(default)]
+        focus_below: bool,
     },
     /// DQN for discrete actions.
     Dqn {
@@ -727,6 +732,7 @@ impl TrainConfig {
                 polyak,
                 action_l2,
                 focus_features,
+                focus_below,
                 ..
             } => {
                 hidden_ok(hidden)?;
@@ -742,6 +748,13 @@ impl TrainConfig {
                         "algo.focus_features",
                         "true".into(),
                         "needs the stack task ([env] task = \"stack\")".into(),
+                    );
+                }
+                if *focus_below && !*focus_features {
+                    return fail(
+                        "algo.focus_below",
+                        "true".into(),
+                        "adds to the focus features ([algo] focus_features = true)".into(),
                     );
                 }
             }
@@ -1127,6 +1140,28 @@ mod tests {
             err.contains("configs/p.toml") && err.contains("[algo] focus_features = true"),
             "{err}"
         );
+    }
+
+    #[test]
+    fn focus_below_needs_the_focus_features() {
+        let stack = "[env]\nkind = \"arm\"\ntask = \"stack\"\n[algo]\nkind = \"ddpg\"\nfocus_below = true\n";
+        let err = TrainConfig::from_toml(stack, Path::new("configs/b.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("configs/b.toml") && err.contains("[algo] focus_below = true"),
+            "{err}"
+        );
+        let both = stack.replace("focus_below", "focus_features = true\nfocus_below");
+        let c = TrainConfig::from_toml(&both, Path::new("s.toml")).unwrap();
+        assert!(matches!(
+            c.algo,
+            AlgoConfig::Ddpg {
+                focus_features: true,
+                focus_below: true,
+                ..
+            }
+        ));
     }
 
     #[test]

@@ -10,6 +10,13 @@
 //! same six inputs whichever block it is. They depend on the goal, so they are computed after
 //! hindsight relabelling, for the goal each row is trained with (and for the desired goal when
 //! acting), never stored with the observation.
+//!
+//! With `[algo] focus_below = true` three more values follow: the focus block's position
+//! relative to the centre of the top face of the block beneath it in the tower (block `b`
+//! minus block `b - 1` minus one block height straight up), zeros when the focus block is
+//! the bottom one. A block released more than half a block's width off that point tips off
+//! the tower; the goal point alone does not say so, since it is set by the goal of the block
+//! below, not by where that block came to rest.
 
 use herd_core::{EnvSpec, RewardKind};
 use herd_sim::GoalDistance;
@@ -20,6 +27,9 @@ use crate::config::{AlgoConfig, EnvConfig, TrainConfig};
 /// Values the focus features add to each input row.
 pub const FOCUS_DIM: usize = 6;
 
+/// Values `focus_below` adds after them.
+pub const FOCUS_BELOW_DIM: usize = 3;
+
 /// The focus features of one run: Stack's layout (herd-sim: the gripper position, then block
 /// `i`'s position at `3 + 3 i`, which is also the achieved goal; goal `i` at `3 i`) and the
 /// task's goal distance, which says when a block is at its goal.
@@ -29,6 +39,9 @@ pub struct StackFocus {
     pub observation_dim: usize,
     /// The task's per-block goal distance (one point per block, the success threshold).
     pub goal: GoalDistance,
+    /// With `focus_below`: a block's height (twice its half size), the lift from a block's
+    /// centre to the centre of the one stacked on it.
+    pub below: Option<f32>,
 }
 
 impl StackFocus {
@@ -37,6 +50,7 @@ impl StackFocus {
     pub fn of(config: &TrainConfig, spec: &EnvSpec) -> Result<Option<Self>, RunError> {
         let AlgoConfig::Ddpg {
             focus_features: true,
+            focus_below,
             ..
         } = config.algo
         else {
@@ -64,12 +78,14 @@ impl StackFocus {
                 threshold: arm.distance_threshold as f32,
                 kind: RewardKind::Step,
             },
+            below: focus_below.then_some(2.0 * arm.objects.block_half_size as f32),
         }))
     }
 
-    /// Values of an input observation row: the environment's plus [`FOCUS_DIM`].
+    /// Values of an input observation row: the environment's plus [`FOCUS_DIM`] (and
+    /// [`FOCUS_BELOW_DIM`] with `focus_below`).
     pub fn input_dim(&self) -> usize {
-        self.observation_dim + FOCUS_DIM
+        self.observation_dim + FOCUS_DIM + self.below.map_or(0, |_| FOCUS_BELOW_DIM)
     }
 
     /// The block the features describe for one observation row and goal row: the first the
@@ -99,6 +115,14 @@ impl StackFocus {
             out.extend_from_slice(o);
             out.extend((0..3).map(|k| o[3 + 3 * b + k] - o[k]));
             out.extend((0..3).map(|k| g[3 * b + k] - o[3 + 3 * b + k]));
+            if let Some(height) = self.below {
+                if b == 0 {
+                    out.extend([0.0; FOCUS_BELOW_DIM]);
+                } else {
+                    let lift = [0.0, 0.0, height];
+                    out.extend((0..3).map(|k| o[3 + 3 * b + k] - o[3 * b + k] - lift[k]));
+                }
+            }
         }
     }
 }
@@ -116,6 +140,7 @@ mod tests {
                 threshold: 0.05,
                 kind: RewardKind::Step,
             },
+            below: None,
         }
     }
 
@@ -181,5 +206,34 @@ mod tests {
         f.extend_rows(&obs, &hindsight, 1, &mut b);
         assert_eq!(a[..10], b[..10]);
         assert_ne!(a[10..], b[10..]);
+    }
+
+    #[test]
+    fn below_adds_the_focus_blocks_offset_from_the_top_of_the_block_beneath() {
+        let f = StackFocus {
+            below: Some(0.05),
+            ..focus()
+        };
+        assert_eq!(f.input_dim(), 10 + FOCUS_DIM + FOCUS_BELOW_DIM);
+        // Block 1 resting 2 cm off block 0's centre in x, 1 cm too high.
+        let obs = [0.5, 0.0, 0.6, 0.4, 0.1, 0.425, 0.42, 0.1, 0.485, 9.0];
+        // Block 0 placed: block 1 in focus.
+        let on_top = [0.41, 0.1, 0.425, 0.41, 0.1, 0.475];
+        // Block 0 off its goal: block 0 in focus, zeros.
+        let away = [0.5, 0.2, 0.425, 0.5, 0.2, 0.475];
+        let goals: Vec<f32> = on_top.iter().chain(&away).copied().collect();
+        let obs2: Vec<f32> = obs.iter().chain(&obs).copied().collect();
+        let mut out = Vec::new();
+        f.extend_rows(&obs2, &goals, 2, &mut out);
+        let w = f.input_dim();
+        assert_eq!(out.len(), 2 * w);
+        let close = |a: &[f32], b: [f32; 3]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-6);
+        assert!(close(&out[16..19], [0.02, 0.0, 0.01]), "{:?}", &out[..w]);
+        assert_eq!(out[w + 16..2 * w], [0.0; 3]);
+        // The six focus values are those without `below`.
+        let mut plain = Vec::new();
+        focus().extend_rows(&obs2, &goals, 2, &mut plain);
+        assert_eq!(out[..16], plain[..16]);
+        assert_eq!(out[w..w + 16], plain[16..32]);
     }
 }

@@ -157,6 +157,17 @@ fn focus_features_widen_the_input_train_deterministically_and_evaluate() {
     train(&off, &plain, &RunOptions::default()).unwrap();
     let ckpt = checkpoint::load(&plain.join("latest.safetensors")).unwrap();
     assert_eq!(ckpt.tensors["obs_norm.sum"].shape, vec![40]);
+    // With `focus_below`: three more, and a checkpoint that evaluates with them.
+    let below = dir.path().join("below");
+    let with_below = config(&STACK_TINY.replace(
+        "focus_features = true",
+        "focus_features = true\nfocus_below = true",
+    ));
+    train(&with_below, &below, &RunOptions::default()).unwrap();
+    let ckpt = checkpoint::load(&below.join("latest.safetensors")).unwrap();
+    assert_eq!(ckpt.tensors["obs_norm.sum"].shape, vec![49]);
+    let summary = herd_runner::eval::evaluate(&below.join("latest.safetensors"), 1, 0).unwrap();
+    assert_eq!(summary.episodes, 1);
 }
 
 #[test]
