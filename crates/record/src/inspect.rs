@@ -45,6 +45,10 @@ pub struct Summary {
     pub bytes: u64,
     /// Generator settings, sorted by key.
     pub generator: Vec<(String, String)>,
+    /// The recorded environment settings (the `env_config` metadata, see
+    /// [`crate::DemoMeta::env_config`]) flattened to dotted keys, sorted, each
+    /// value as JSON; empty when the file records none.
+    pub env: Vec<(String, String)>,
 }
 
 /// Reads `path` strictly (any damage is an error) and summarises it.
@@ -73,6 +77,11 @@ pub fn inspect(path: &Path) -> Result<Summary, RecordError> {
         }
     };
     let meta = file.meta;
+    let env = env_settings(&meta.env_config).map_err(|detail| RecordError::BadMetadata {
+        path: path.to_path_buf(),
+        key: "env_config".into(),
+        detail,
+    })?;
     Ok(Summary {
         path: path.to_path_buf(),
         kind: meta.kind,
@@ -92,7 +101,39 @@ pub fn inspect(path: &Path) -> Result<Summary, RecordError> {
         has_scene: file.scenes.iter().any(Option::is_some),
         bytes,
         generator: meta.generator.into_iter().collect(),
+        env,
     })
+}
+
+/// `env_config`'s settings as `(dotted key, JSON value)` pairs: nested objects are followed,
+/// arrays and other values are leaves.
+fn env_settings(json: &str) -> Result<Vec<(String, String)>, String> {
+    fn walk(prefix: &str, value: &serde_json::Value, out: &mut Vec<(String, String)>) {
+        match value {
+            serde_json::Value::Object(map) => {
+                for (key, value) in map {
+                    let key = if prefix.is_empty() {
+                        key.clone()
+                    } else {
+                        format!("{prefix}.{key}")
+                    };
+                    walk(&key, value, out);
+                }
+            }
+            leaf => out.push((prefix.to_string(), leaf.to_string())),
+        }
+    }
+    if json.is_empty() {
+        return Ok(Vec::new());
+    }
+    let value: serde_json::Value =
+        serde_json::from_str(json).map_err(|e| format!("not JSON: {e}"))?;
+    if !value.is_object() {
+        return Err("not a JSON object".into());
+    }
+    let mut out = Vec::new();
+    walk("", &value, &mut out);
+    Ok(out)
 }
 
 impl fmt::Display for Summary {
@@ -148,6 +189,9 @@ impl fmt::Display for Summary {
         write!(f, "bytes         {}", self.bytes)?;
         for (key, value) in &self.generator {
             write!(f, "\ngenerator     {key} = {value}")?;
+        }
+        for (key, value) in &self.env {
+            write!(f, "\nenv           {key} = {value}")?;
         }
         Ok(())
     }

@@ -399,6 +399,8 @@ fn recordings_read_back_as_non_demos_and_inspect_summarises() {
     let path = dir.join("eval.mcap");
     let mut recording = meta();
     recording.kind = EpisodeKind::Recording;
+    recording.env_config =
+        r#"{"control":{"max_lead":0.05,"gains":[1.0,2.0]},"observe_tool_target":true}"#.into();
     let data: Vec<Episode> = episodes(8, 50)
         .into_iter()
         .map(|mut e| {
@@ -433,8 +435,24 @@ fn recordings_read_back_as_non_demos_and_inspect_summarises() {
         "recording",
         "success rate",
         "action_noise = 0.05",
+        "env           control.gains = [1.0,2.0]",
+        "env           control.max_lead = 0.05",
+        "env           observe_tool_target = true",
     ] {
         assert!(text.contains(needle), "`{needle}` missing from\n{text}");
+    }
+    // Environment settings that are not a JSON object are named, not printed as garbage.
+    for bad in ["{\"control\": ", "[1, 2]"] {
+        let other = dir.join("bad_env.mcap");
+        let mut broken = recording.clone();
+        broken.env_config = bad.into();
+        write(&other, &broken, &data, &WriteSettings::default(), true);
+        let err = inspect(&other).unwrap_err().to_string();
+        assert!(
+            err.contains("bad_env.mcap") && err.contains("env_config"),
+            "{err}"
+        );
+        std::fs::remove_file(&other).unwrap();
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
