@@ -21,7 +21,9 @@
 //! or elsewhere (on or against the tower, off its spot), with the median horizontal distance
 //! from its goal, and how many of them end with block 0 off its goal; and for the episodes
 //! that release block 1 at its goal (the fingers opened wider than a block after it first got
-//! there), its horizontal offset from block 0's centre at that moment, for those where it
+//! there), its horizontal offset from block 0's centre at that moment, its height above the
+//! top of block 0 (block 1's centre minus block 0's minus one 5 cm block) and how far the
+//! gripper moved horizontally over the step that ended with the release, for those where it
 //! stayed and those where it left.
 //! Files with the commanded tool target observed (`[env] observe_tool_target`, 3 more values
 //! at the end) read the same.
@@ -37,6 +39,8 @@ const HIGH: f32 = 0.05;
 const HOLD: f32 = 0.03;
 /// Finger opening (sum of both fingers) beyond a block's 5 cm width: released.
 const RELEASED: f32 = 0.056;
+/// A block's height: block 1 resting on block 0 has its centre this far above block 0's.
+const BLOCK: f32 = 0.05;
 
 fn dist(a: &[f32], b: &[f32]) -> f32 {
     a.iter()
@@ -85,6 +89,9 @@ fn main() {
     let (mut lost_off_goal, mut lost_block0) = (Vec::new(), 0);
     // Block 1's horizontal offset from block 0 when released at its goal: it stayed, it left.
     let (mut release_stayed, mut release_left) = (Vec::new(), Vec::new());
+    // At the release: block 1's height above block 0's top, the gripper's horizontal move.
+    let (mut height_stayed, mut height_left) = (Vec::new(), Vec::new());
+    let (mut move_stayed, mut move_left) = (Vec::new(), Vec::new());
     for episode in &file.episodes {
         let t_end = episode.len();
         let goal = episode.desired_goal(t_end - 1);
@@ -144,11 +151,17 @@ fn main() {
                 if let Some(r) = release {
                     let o = episode.observation(r);
                     let offset = (o[6] - o[3]).hypot(o[7] - o[4]);
-                    if at_end[1] {
-                        release_stayed.push(offset);
+                    let height = o[8] - o[5] - BLOCK;
+                    let before = episode.observation(r.saturating_sub(1));
+                    let moved = (o[0] - before[0]).hypot(o[1] - before[1]);
+                    let (offsets, heights, moves) = if at_end[1] {
+                        (&mut release_stayed, &mut height_stayed, &mut move_stayed)
                     } else {
-                        release_left.push(offset);
-                    }
+                        (&mut release_left, &mut height_left, &mut move_left)
+                    };
+                    offsets.push(offset);
+                    heights.push(height);
+                    moves.push(moved);
                 }
                 if !at_end[1] {
                     lifted_not_placed += 1;
@@ -210,6 +223,14 @@ fn main() {
         median(release_stayed.clone()).map_or("-".into(), |v| format!("{v:.3} m")),
         release_left.len(),
         median(release_left.clone()).map_or("-".into(), |v| format!("{v:.3} m"))
+    );
+    let m = |v: Vec<f32>| median(v).map_or("-".into(), |v| format!("{v:.3} m"));
+    println!(
+        "    at that release, block 1's height above block 0's top (median): stayed {}, left {}; the gripper's horizontal move over the step: stayed {}, left {}",
+        m(height_stayed),
+        m(height_left),
+        m(move_stayed),
+        m(move_left)
     );
     println!(
         "block 0 placed but block 1 never lifted: {never_lifted} ({:.2}); gripper to block 1 at the end, median {}",
