@@ -49,7 +49,7 @@ pub struct GenDemosArgs {
     /// Keep only successful episodes.
     #[arg(long)]
     only_successful: bool,
-    /// Episode length of `--task driving` (the env's `max_steps`), 1..=100000 [1000]; with
+    /// Episode length of `--task driving` (the env's `max_steps`), 1..=100000, default 1000; with
     /// `--config` the config's `[env] max_steps` counts.
     #[arg(long)]
     driving_steps: Option<usize>,
