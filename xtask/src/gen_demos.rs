@@ -107,7 +107,8 @@ pub fn run(args: GenDemosArgs) -> Result<()> {
     }
     let mut source = match (&task, &config) {
         (Some(task), _) => {
-            herd_runner::record::DemoSource::by_name(task, driving_steps.unwrap_or(1000))?
+            let steps = driving_steps.unwrap_or(herd_runner::config::DEFAULT_DRIVING_STEPS);
+            herd_runner::record::DemoSource::by_name(task, steps)?
         }
         (None, Some(path)) => {
             anyhow::ensure!(

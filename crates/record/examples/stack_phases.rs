@@ -50,6 +50,11 @@ fn dist(a: &[f32], b: &[f32]) -> f32 {
         .sqrt()
 }
 
+/// The median of `v` in metres, or `-` for none.
+fn metres(v: Vec<f32>) -> String {
+    median(v).map_or("-".into(), |v| format!("{v:.3} m"))
+}
+
 fn median(mut v: Vec<f32>) -> Option<f32> {
     if v.is_empty() {
         return None;
@@ -215,32 +220,31 @@ fn main() {
     );
     println!(
         "  of them: reached its goal and left it {left_goal}, still held {held}, dropped to its start height {dropped}, elsewhere {elsewhere}; horizontal distance from its goal, median {}; block 0 off its goal at the end {lost_block0}",
-        median(lost_off_goal).map_or("-".into(), |v| format!("{v:.3} m"))
+        metres(lost_off_goal)
     );
     println!(
         "  block 1 released at its goal, offset from block 0's centre (median): it stayed {} ({}), it left {} ({})",
         release_stayed.len(),
-        median(release_stayed.clone()).map_or("-".into(), |v| format!("{v:.3} m")),
+        metres(release_stayed.clone()),
         release_left.len(),
-        median(release_left.clone()).map_or("-".into(), |v| format!("{v:.3} m"))
+        metres(release_left.clone())
     );
-    let m = |v: Vec<f32>| median(v).map_or("-".into(), |v| format!("{v:.3} m"));
     println!(
         "    at that release, block 1's height above block 0's top (median): stayed {}, left {}; the gripper's horizontal move over the step: stayed {}, left {}",
-        m(height_stayed),
-        m(height_left),
-        m(move_stayed),
-        m(move_left)
+        metres(height_stayed),
+        metres(height_left),
+        metres(move_stayed),
+        metres(move_left)
     );
     println!(
         "block 0 placed but block 1 never lifted: {never_lifted} ({:.2}); gripper to block 1 at the end, median {}",
         frac(never_lifted),
-        median(far_at_end).map_or("-".into(), |v| format!("{v:.3} m"))
+        metres(far_at_end)
     );
     println!(
         "  of them: tried to grasp block 1 {} (closest offset, median {}), never tried {no_grasp}; ended with the fingers closed on nothing, high: {empty_high}",
         missed_grasps.len(),
-        median(missed_grasps.clone()).map_or("-".into(), |v| format!("{v:.3} m"))
+        metres(missed_grasps.clone())
     );
     println!(
         "block 1 at its goal at the end: {second_at_end} ({:.2})",

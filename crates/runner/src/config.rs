@@ -277,8 +277,11 @@ pub enum EnvConfig {
     Arm(herd_sim::ArmEnvConfig),
 }
 
+/// Episode length of the driving track when a config or `gen-demos --task driving` gives none.
+pub const DEFAULT_DRIVING_STEPS: usize = 1000;
+
 fn default_driving_steps() -> usize {
-    1000
+    DEFAULT_DRIVING_STEPS
 }
 
 /// The learner and its hyperparameters.

@@ -116,11 +116,14 @@ impl StackFocus {
             out.extend((0..3).map(|k| o[3 + 3 * b + k] - o[k]));
             out.extend((0..3).map(|k| g[3 * b + k] - o[3 + 3 * b + k]));
             if let Some(height) = self.below {
-                if b == 0 {
-                    out.extend([0.0; FOCUS_BELOW_DIM]);
-                } else {
-                    let lift = [0.0, 0.0, height];
-                    out.extend((0..3).map(|k| o[3 + 3 * b + k] - o[3 * b + k] - lift[k]));
+                match b.checked_sub(1) {
+                    None => out.extend([0.0; FOCUS_BELOW_DIM]),
+                    Some(beneath) => {
+                        let lift = [0.0, 0.0, height];
+                        out.extend(
+                            (0..3).map(|k| o[3 + 3 * b + k] - o[3 + 3 * beneath + k] - lift[k]),
+                        );
+                    }
                 }
             }
         }
