@@ -36,6 +36,15 @@ pub struct EvalArgs {
     /// Replace the `--record` file if it exists.
     #[arg(long, requires = "record")]
     overwrite: bool,
+    /// Judge success (and the reported return) at this goal distance, metres, instead of the
+    /// checkpoint's own `env.distance_threshold`: to compare runs trained at different
+    /// thresholds on one scale (arm tasks only). The policy acts as trained.
+    #[arg(long, conflicts_with = "scripted")]
+    distance_threshold: Option<f64>,
+    /// Threads stepping the environments, 1..=256 [default: the checkpoint's
+    /// `training.threads`]; the scores do not depend on it.
+    #[arg(long, conflicts_with = "scripted")]
+    threads: Option<usize>,
     #[arg(long)]
     json: bool,
 }
@@ -53,7 +62,12 @@ pub fn run(args: EvalArgs) -> Result<()> {
     match (&args.checkpoint, &args.scripted) {
         (None, Some(task)) => scripted(task, args.episodes, args.seed, args.json),
         (Some(checkpoint), _) => {
-            policy(checkpoint, args.episodes, args.seed, args.record, args.json)
+            let options = herd_runner::eval::EvalOptions {
+                record: args.record,
+                distance_threshold: args.distance_threshold,
+                threads: args.threads,
+            };
+            policy(checkpoint, args.episodes, args.seed, &options, args.json)
         }
         (None, None) => unreachable!("clap requires --checkpoint without --scripted"),
     }
@@ -86,12 +100,11 @@ fn policy(
     checkpoint: &Path,
     episodes: usize,
     seed: u64,
-    record: Option<PathBuf>,
+    options: &herd_runner::eval::EvalOptions,
     json: bool,
 ) -> Result<()> {
-    let summary =
-        herd_runner::eval::evaluate_and_record(checkpoint, episodes, seed, record.as_deref())?;
-    if let Some(path) = &record
+    let summary = herd_runner::eval::evaluate_with(checkpoint, episodes, seed, options)?;
+    if let Some(path) = &options.record
         && !json
     {
         crate::output::print(format_args!(
@@ -103,8 +116,12 @@ fn policy(
     if json {
         crate::output::print(serde_json::to_string(&summary)?)?;
     } else {
+        let judged = match summary.distance_threshold {
+            Some(d) => format!(" (judged at {d} m)"),
+            None => String::new(),
+        };
         crate::output::print(format_args!(
-            "{}: success {:.3}, mean return {:.2} over {} episodes (seed {seed})",
+            "{}: success {:.3}, mean return {:.2} over {} episodes (seed {seed}){judged}",
             checkpoint.display(),
             summary.success_rate,
             summary.mean_return,

@@ -259,6 +259,18 @@ fn eval_never_records_over_its_checkpoint_and_refuses_existing_files_and_zero_ep
             stderr(&output)
         );
     }
+    // Both options are about a checkpoint; the scripted demonstrator is scored as generated.
+    for option in [["--distance-threshold", "0.03"], ["--threads", "1"]] {
+        let mut args = vec!["eval", "--scripted", "reach"];
+        args.extend_from_slice(&option);
+        let output = xtask(&args);
+        assert!(!output.status.success());
+        assert!(
+            stderr(&output).contains("cannot be used with"),
+            "{}",
+            stderr(&output)
+        );
+    }
 }
 
 #[cfg(unix)]

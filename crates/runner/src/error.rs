@@ -123,6 +123,14 @@ pub enum RunError {
         #[source]
         source: herd_buffers::BufferError,
     },
+    /// An evaluation option out of its range or not applicable to the checkpoint.
+    #[error("eval option `{option}`: {message}")]
+    EvalOption {
+        /// The option (`distance_threshold`, `threads`).
+        option: &'static str,
+        /// What is wrong with it.
+        message: String,
+    },
     /// The thread pool of `training.threads` could not be built.
     #[error("thread pool of {threads} threads: {source}")]
     ThreadPool {

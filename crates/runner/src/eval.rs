@@ -33,6 +33,10 @@ pub struct EvalSummary {
     pub checkpoint: PathBuf,
     /// Directory of the checkpoint's run.
     pub run_dir: PathBuf,
+    /// The goal distance success was judged at when it is not the checkpoint's own
+    /// ([`EvalOptions::distance_threshold`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub distance_threshold: Option<f64>,
     /// On the driving track: where and how fast the policy drives (Zuo et al. report that
     /// their agent adopts the demonstrator's lane and beats its speed).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -96,6 +100,22 @@ pub(crate) fn policy_of(
     Ok(agent)
 }
 
+/// How [`evaluate_with`] scores a checkpoint besides the episodes and the seed.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct EvalOptions {
+    /// Also write the episodes to this MCAP file.
+    pub record: Option<PathBuf>,
+    /// Judge success and reward at this goal distance, metres (arm tasks only), instead of the
+    /// checkpoint's own `env.distance_threshold`: to compare runs trained at different
+    /// thresholds on one scale. The policy acts as trained (its inputs, e.g. the focus
+    /// features' "block at its goal", keep the checkpoint's threshold); only the scoring
+    /// changes. Finite and > 0.
+    pub distance_threshold: Option<f64>,
+    /// Threads stepping the environments, 1..=256; `None`: the checkpoint's
+    /// `training.threads`. The scores do not depend on it.
+    pub threads: Option<usize>,
+}
+
 /// Runs `episodes` deterministic episodes of the checkpoint's policy; episode `k` starts from
 /// a reset with [`episode_seed`]`(seed, k)` (herd-demos' splitmix64 mix, the seeds demo
 /// generation uses).
@@ -104,7 +124,7 @@ pub fn evaluate(
     episodes: usize,
     seed: u64,
 ) -> Result<EvalSummary, RunError> {
-    evaluate_and_record(checkpoint_path, episodes, seed, None)
+    evaluate_with(checkpoint_path, episodes, seed, &EvalOptions::default())
 }
 
 /// [`evaluate`], and with `record` also writes the episodes to that MCAP file (herd-record's
@@ -116,26 +136,66 @@ pub fn evaluate_and_record(
     seed: u64,
     record: Option<&Path>,
 ) -> Result<EvalSummary, RunError> {
+    let options = EvalOptions {
+        record: record.map(Path::to_path_buf),
+        ..EvalOptions::default()
+    };
+    evaluate_with(checkpoint_path, episodes, seed, &options)
+}
+
+/// [`evaluate`] with the [`EvalOptions`]: a recording, another success threshold, a thread
+/// count.
+pub fn evaluate_with(
+    checkpoint_path: &Path,
+    episodes: usize,
+    seed: u64,
+    options: &EvalOptions,
+) -> Result<EvalSummary, RunError> {
     let start = Instant::now();
     let ckpt = checkpoint::load(checkpoint_path)?;
-    let config = &ckpt.config;
+    let mut config = ckpt.config.clone();
+    if let Some(threads) = options.threads {
+        if !(1..=crate::config::MAX_THREADS).contains(&threads) {
+            return Err(RunError::EvalOption {
+                option: "threads",
+                message: format!("{threads}: must be in 1..={}", crate::config::MAX_THREADS),
+            });
+        }
+        config.training.threads = threads;
+    }
+    let scorer = match options.distance_threshold {
+        None => None,
+        Some(d) => Some(scorer(&config, checkpoint_path, d, seed)?),
+    };
+    let threads = config.training.threads;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|source| RunError::ThreadPool { threads, source })?;
     let n_envs = episodes.clamp(1, 10);
-    let mut rollouts = build_rollouts(config, n_envs, seed)?;
+    let mut rollouts = build_rollouts(&config, n_envs, seed)?;
     let spec = rollouts.spec().clone();
     let mut agent = policy_of(&ckpt, checkpoint_path, &spec)?;
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let (mut success, mut ret, mut steps, mut done) = (0.0f64, 0.0f64, 0u64, 0usize);
     let driving = matches!(config.env, crate::config::EnvConfig::Driving { .. });
+    let record = options.record.as_deref();
     let keep = record.is_some() || driving;
     let mut kept = Vec::new();
     while done < episodes {
         let starts: Vec<Start> = (0..n_envs)
             .map(|i| Start::Seeded(episode_seed(seed, (done + i) as u64)))
             .collect();
-        let round = rollouts.round_from(&mut agent, Acting::Deterministic, &mut rng, &starts)?;
+        let round = pool.install(|| {
+            rollouts.round_from(&mut agent, Acting::Deterministic, &mut rng, &starts)
+        })?;
         for e in round.episodes.into_iter().take(episodes - done) {
-            success += e.success() as u8 as f64;
-            ret += e.episode_return() as f64;
+            let (won, got) = match &scorer {
+                None => (e.success(), e.episode_return() as f64),
+                Some(env) => rescore(env.as_ref(), &e),
+            };
+            success += won as u8 as f64;
+            ret += got;
             steps += e.len() as u64;
             done += 1;
             if keep {
@@ -161,10 +221,68 @@ pub fn evaluate_and_record(
             .parent()
             .map(Path::to_path_buf)
             .unwrap_or_default(),
+        distance_threshold: options.distance_threshold,
         driving: if driving {
             DrivingStyle::of(&kept)
         } else {
             None
         },
     })
+}
+
+/// The goal reward of the checkpoint's task with its success at `threshold`: the judge of
+/// [`EvalOptions::distance_threshold`].
+fn scorer(
+    config: &crate::config::TrainConfig,
+    checkpoint_path: &Path,
+    threshold: f64,
+    seed: u64,
+) -> Result<Box<dyn herd_core::GoalReward>, RunError> {
+    let crate::config::EnvConfig::Arm(arm) = &config.env else {
+        let env = crate::envs::make_env(&config.env, seed)?;
+        return Err(RunError::EvalOption {
+            option: "distance_threshold",
+            message: format!(
+                "applies to the arm's goal tasks; {} scores {}",
+                checkpoint_path.display(),
+                env.spec().name
+            ),
+        });
+    };
+    if !(threshold.is_finite() && threshold > 0.0) {
+        return Err(RunError::EvalOption {
+            option: "distance_threshold",
+            message: format!("{threshold}: must be a finite distance > 0 (metres)"),
+        });
+    }
+    let mut arm = arm.clone();
+    arm.distance_threshold = threshold;
+    let env = crate::envs::make_env(&crate::config::EnvConfig::Arm(arm), seed)?;
+    env.goal_reward().ok_or_else(|| RunError::EvalOption {
+        option: "distance_threshold",
+        message: format!("{} has no goal reward", env.spec().name),
+    })
+}
+
+/// Success (the last step's) and return of `episode` judged by `env`'s reward: step `t`'s
+/// reward is that of the goal reached after it, `achieved_goal(t + 1)`, against the goal of
+/// step `t`, as the environment computes it.
+fn rescore(env: &dyn herd_core::GoalReward, episode: &herd_core::Episode) -> (bool, f64) {
+    let t_end = episode.len();
+    let mut reward = [0.0f32];
+    let mut ret = 0.0f64;
+    for t in 0..t_end {
+        env.compute_reward(
+            episode.achieved_goal(t + 1),
+            episode.desired_goal(t),
+            &mut reward,
+        );
+        ret += reward[0] as f64;
+    }
+    let won = t_end > 0
+        && env.is_success(
+            episode.achieved_goal(t_end),
+            episode.desired_goal(t_end - 1),
+        );
+    (won, ret)
 }

@@ -11,7 +11,8 @@
 //!   written atomically).
 //! * [`eval::evaluate`] — scores a checkpoint over seeded episodes;
 //!   [`eval::evaluate_and_record`] also writes them to MCAP ([`record`], with the arm's scene
-//!   channel for Foxglove). [`record::policy_episodes`] makes demo files from any policy
+//!   channel for Foxglove); [`eval::evaluate_with`] takes [`eval::EvalOptions`] (a recording,
+//!   success judged at another goal distance, a thread count). [`record::policy_episodes`] makes demo files from any policy
 //!   (the driving track's hand-coded driver).
 //! * [`agent::Agent`] — DDPG/TD3 or DQN behind one interface, with [`agent::Explorer`]
 //!   (Gaussian or OU noise plus random actions, ε-greedy).

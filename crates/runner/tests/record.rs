@@ -182,3 +182,81 @@ reward_threshold = 1.0
         "{supervised:?}"
     );
 }
+
+#[test]
+fn eval_judges_success_at_another_threshold_and_scores_alike_on_any_thread_count() {
+    use herd_runner::eval::{EvalOptions, evaluate, evaluate_with};
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    train(&reach_tiny(), &run, &RunOptions::default()).unwrap();
+    let ckpt = run.join("latest.safetensors");
+    let plain = evaluate(&ckpt, 4, 3).unwrap();
+    assert_eq!(plain.distance_threshold, None);
+    let at = |d: f64| {
+        let options = EvalOptions {
+            distance_threshold: Some(d),
+            ..EvalOptions::default()
+        };
+        evaluate_with(&ckpt, 4, 3, &options).unwrap()
+    };
+    // Judged at the checkpoint's own 5 cm, the rescoring reproduces the environment's
+    // reward and success step for step.
+    let own = at(0.05);
+    assert_eq!(own.distance_threshold, Some(0.05));
+    assert_eq!(
+        (own.success_rate, own.mean_return, own.env_steps),
+        (plain.success_rate, plain.mean_return, plain.env_steps)
+    );
+    // Every goal of the workspace lies within 10 m, none within a micrometre.
+    let wide = at(10.0);
+    assert_eq!((wide.success_rate, wide.mean_return), (1.0, 0.0));
+    let narrow = at(1e-6);
+    assert_eq!(narrow.success_rate, 0.0);
+    assert_eq!(narrow.mean_return, -(narrow.env_steps as f64) / 4.0);
+    assert_eq!(
+        narrow.env_steps, plain.env_steps,
+        "the episodes are the same"
+    );
+
+    for threads in [1, 2, 3] {
+        let options = EvalOptions {
+            threads: Some(threads),
+            ..EvalOptions::default()
+        };
+        let s = evaluate_with(&ckpt, 4, 3, &options).unwrap();
+        assert_eq!(
+            (s.success_rate, s.mean_return, s.env_steps),
+            (plain.success_rate, plain.mean_return, plain.env_steps),
+            "{threads} threads"
+        );
+    }
+
+    for (options, needle) in [
+        (
+            EvalOptions {
+                threads: Some(0),
+                ..EvalOptions::default()
+            },
+            "`threads`: 0: must be in 1..=256",
+        ),
+        (
+            EvalOptions {
+                distance_threshold: Some(f64::NAN),
+                ..EvalOptions::default()
+            },
+            "`distance_threshold`: NaN: must be a finite distance > 0",
+        ),
+        (
+            EvalOptions {
+                distance_threshold: Some(0.0),
+                ..EvalOptions::default()
+            },
+            "`distance_threshold`: 0: must be a finite distance > 0",
+        ),
+    ] {
+        let err = evaluate_with(&ckpt, 4, 3, &options)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains(needle), "{err}");
+    }
+}

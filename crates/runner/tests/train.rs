@@ -203,6 +203,20 @@ fn checkpoint_for_another_network_is_refused_naming_file_and_tensor() {
     let summary = herd_runner::eval::evaluate(&ckpt, 3, 0).unwrap();
     assert_eq!(summary.episodes, 3);
     assert_eq!(summary.env_steps, 600);
+    // A goal distance means nothing to Pendulum: refused, naming the checkpoint.
+    let options = herd_runner::eval::EvalOptions {
+        distance_threshold: Some(0.05),
+        ..Default::default()
+    };
+    let err = herd_runner::eval::evaluate_with(&ckpt, 3, 0, &options)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("distance_threshold")
+            && err.contains("arm")
+            && err.contains("latest.safetensors"),
+        "{err}"
+    );
     assert!(summary.mean_return < 0.0);
 }
 
