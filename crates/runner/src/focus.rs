@@ -77,6 +77,7 @@ impl StackFocus {
                 points: blocks,
                 threshold: arm.distance_threshold as f32,
                 kind: RewardKind::Step,
+                alignment: None,
             },
             below: focus_below.then_some(2.0 * arm.objects.block_half_size as f32),
         }))
@@ -142,6 +143,7 @@ mod tests {
                 points: 2,
                 threshold: 0.05,
                 kind: RewardKind::Step,
+                alignment: None,
             },
             below: None,
         }

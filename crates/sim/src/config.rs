@@ -84,6 +84,13 @@ pub struct ArmEnvConfig {
     pub extra_steps_per_block: usize,
     /// Success / sparse-reward distance threshold, metres. Default 0.05 (Fetch).
     pub distance_threshold: f64,
+    /// Stack, sparse and step rewards only: a block above the first counts as placed only
+    /// while its centre is also within this horizontal distance, metres, of the centre of the
+    /// block beneath it (a block let go far off centre tips off the tower a few steps later;
+    /// this rewards only the releases that stay). Success is unchanged: every block within
+    /// `distance_threshold` of its goal. Default none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stack_alignment: Option<f64>,
     /// Append the controller's commanded tool target, relative to the gripper (3 values,
     /// metres), to the end of the observation. The Cartesian controller keeps a target that
     /// leads the hand by up to `control.max_lead` (the hand lags its command while it
@@ -113,6 +120,7 @@ impl Default for ArmEnvConfig {
             max_episode_steps: 50,
             extra_steps_per_block: 50,
             distance_threshold: 0.05,
+            stack_alignment: None,
             observe_tool_target: false,
             robot: RobotConfig::default(),
             physics: PhysicsConfig::default(),
@@ -142,6 +150,7 @@ impl ArmEnvConfig {
         let mut recorded = self.clone();
         recorded.reward = defaults.reward;
         recorded.distance_threshold = defaults.distance_threshold;
+        recorded.stack_alignment = defaults.stack_alignment;
         recorded.robot.urdf = None;
         recorded
     }
@@ -219,6 +228,18 @@ impl ArmEnvConfig {
         }
         if !positive(self.distance_threshold) {
             return Err(bad("distance_threshold", "> 0", self.distance_threshold));
+        }
+        if let Some(r) = self.stack_alignment {
+            if !(positive(r) && r.is_finite()) {
+                return Err(bad("stack_alignment", "> 0 (metres)", r));
+            }
+            if self.task != Task::Stack || self.reward == RewardConfig::Dense {
+                return Err(bad(
+                    "stack_alignment",
+                    "only with task = \"stack\" and a sparse or step reward",
+                    format!("task {:?}, reward {:?}", self.task, self.reward),
+                ));
+            }
         }
         for (field, value) in [
             ("objects.block_mass", self.objects.block_mass),
@@ -595,5 +616,32 @@ mod tests {
             toml::from_str("task = \"slide\"\n[control]\njoint_speed_scale = 3.0\n").unwrap();
         assert_eq!(c.control.joint_speed_scale, 3.0);
         assert_eq!(c.control.max_lead, 0.05);
+    }
+
+    #[test]
+    fn stack_alignment_needs_stack_a_sparse_or_step_reward_and_a_positive_distance() {
+        let parse = |text: &str| toml::from_str::<ArmEnvConfig>(text).unwrap().validate();
+        assert!(parse("task = \"stack\"\nstack_alignment = 0.02\n").is_ok());
+        assert!(parse("task = \"stack\"\nreward = \"step\"\nstack_alignment = 0.02\n").is_ok());
+        for text in [
+            "task = \"pick_place\"\nstack_alignment = 0.02\n",
+            "task = \"stack\"\nreward = \"dense\"\nstack_alignment = 0.02\n",
+            "task = \"stack\"\nstack_alignment = 0.0\n",
+            "task = \"stack\"\nstack_alignment = -0.01\n",
+            "task = \"stack\"\nstack_alignment = nan\n",
+            "task = \"stack\"\nstack_alignment = inf\n",
+        ] {
+            let err = parse(text).unwrap_err().to_string();
+            assert!(err.contains("stack_alignment"), "{text}: {err}");
+        }
+        // Unset, the recorded config (demo files' `env_config`) is as before; set, it is
+        // dropped there, since it changes no episode.
+        let plain = ArmEnvConfig::for_task(Task::Stack);
+        assert!(!plain.recorded_json().contains("stack_alignment"));
+        let aligned = ArmEnvConfig {
+            stack_alignment: Some(0.02),
+            ..plain.clone()
+        };
+        assert_eq!(aligned.recorded_json(), plain.recorded_json());
     }
 }

@@ -152,6 +152,7 @@ impl ArmEnv {
             points,
             threshold: config.distance_threshold as f32,
             kind: RewardKind::from(config.reward),
+            alignment: config.stack_alignment.map(|r| r as f32),
         };
         let observation_dim = config.observation_dim();
         let action_dim = match config.action_mode {
