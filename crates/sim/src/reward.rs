@@ -84,7 +84,10 @@ impl GoalDistance {
             }
             RewardKind::Dense => -self.distances(achieved, desired).sum::<f32>(),
             RewardKind::Step => {
-                let off = self.points_off(achieved, desired).filter(|&off| off).count();
+                let off = self
+                    .points_off(achieved, desired)
+                    .filter(|&off| off)
+                    .count();
                 -(off as f32) / self.points as f32
             }
         }

@@ -204,6 +204,26 @@ fn step_rewards_match_the_batched_goal_reward() {
     }
 }
 
+#[test]
+fn stack_alignment_reaches_the_environments_reward_but_not_its_success() {
+    let mut config = config(Task::Stack);
+    config.stack_alignment = Some(0.02);
+    let mut env = ArmEnv::new(config).expect("env builds");
+    let reward = env.goal_reward().expect("goal task");
+    let start = env.reset(Some(4));
+    // The blocks start apart on the table: relabelled with its own achieved goal, every block
+    // is at its goal, so the episode counts as a success, but block 1 is not on block 0, so
+    // the reward does not count it placed.
+    let own = &start.achieved_goal;
+    let mut r = [9.0];
+    reward.compute_reward(own, own, &mut r);
+    assert_eq!(r, [-1.0]);
+    assert!(reward.is_success(own, own));
+    let step = env.step(&[0.0; 4]);
+    reward.compute_reward(&step.obs.achieved_goal, &step.obs.desired_goal, &mut r);
+    assert_eq!(step.reward, r[0]);
+}
+
 fn run(env: &mut ArmEnv, seed: u64, steps: usize) -> Vec<Vec<f32>> {
     let mut lcg = Lcg(seed);
     let dim = env.spec().action.slice_len();
