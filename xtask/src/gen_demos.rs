@@ -43,6 +43,10 @@ pub struct GenDemosArgs {
     /// Std (m) of per-episode waypoint offsets.
     #[arg(long, default_value_t = 0.0)]
     waypoint_jitter: f32,
+    /// Std (m) of a per-episode horizontal offset of the grasp point alone: blocks held off
+    /// centre, placed where they belong all the same.
+    #[arg(long, default_value_t = 0.0)]
+    grasp_jitter: f32,
     /// Fraction of deliberately poor episodes.
     #[arg(long, default_value_t = 0.0)]
     poor_fraction: f32,
@@ -72,6 +76,7 @@ pub fn run(args: GenDemosArgs) -> Result<()> {
         threads,
         action_noise,
         waypoint_jitter,
+        grasp_jitter,
         poor_fraction,
         only_successful,
         driving_steps,
@@ -98,6 +103,7 @@ pub fn run(args: GenDemosArgs) -> Result<()> {
     let options = herd_demos::DemoOptions {
         action_noise,
         waypoint_jitter,
+        grasp_jitter,
         poor_fraction,
         only_successful,
         ..Default::default()
@@ -140,8 +146,12 @@ pub fn run(args: GenDemosArgs) -> Result<()> {
     }
     anyhow::ensure!(
         source.takes_spoiling()
-            || (action_noise == 0.0 && waypoint_jitter == 0.0 && poor_fraction == 0.0),
-        "--action-noise, --waypoint-jitter and --poor-fraction apply to the arm tasks only"
+            || (action_noise == 0.0
+                && waypoint_jitter == 0.0
+                && grasp_jitter == 0.0
+                && poor_fraction == 0.0),
+        "--action-noise, --waypoint-jitter, --grasp-jitter and --poor-fraction apply to the arm \
+         tasks only"
     );
     let summary =
         herd_runner::record::generate_demos(&source, n, &out, seed, threads, &options, !json)?;

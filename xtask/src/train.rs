@@ -60,7 +60,8 @@ const DEFAULT_CONFIG: &str = "configs/pick_place_bc.toml";
 const GENERATED_DEMOS_SEED: u64 = 0;
 
 /// Generates the config's demo file if it is missing (an MCAP file for the arm, from the
-/// scripted demonstrator with the config's own environment settings, or for the driving
+/// scripted demonstrator with the config's own environment settings and `[demos.generator]`
+/// options, or for the driving
 /// track, from its hand-coded driver). Deterministic, so a missing file is as good as a
 /// shipped one.
 fn ensure_demos(cfg: &TrainConfig, json: bool) -> Result<()> {
@@ -92,7 +93,7 @@ fn ensure_demos(cfg: &TrainConfig, json: bool) -> Result<()> {
         &demos.file,
         GENERATED_DEMOS_SEED,
         cfg.training.threads,
-        &Default::default(),
+        &demos.generator.map(|g| g.options()).unwrap_or_default(),
         !json,
     )?;
     if !json {

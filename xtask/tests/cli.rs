@@ -539,3 +539,71 @@ fn a_temporary_file_left_by_a_killed_gen_demos_is_removed_by_the_next_write() {
     }
     assert_eq!(temporaries(), vec![live]);
 }
+
+/// A Reach run of one cycle with behaviour cloning from the demo file `{demos}`: `{generator}`
+/// is the `[demos.generator]` table (or nothing).
+fn reach_demos_config(demos: &Path, generator: &str) -> String {
+    format!(
+        "[env]\nkind = \"arm\"\ntask = \"reach\"\n[algo]\nkind = \"ddpg\"\nhidden = [8]\n\
+         [her]\nstrategy = \"future\"\n[training]\nn_epochs = 1\nn_cycles = 1\nn_envs = 1\n\
+         n_batches = 1\nbatch_size = 16\nn_test_rollouts = 1\nseed = 1\n\
+         [demos]\nfile = {:?}\nn_demos = 2\n{generator}",
+        demos.display().to_string()
+    )
+}
+
+#[test]
+fn train_makes_a_missing_demo_file_with_the_configs_generator_and_refuses_one_made_otherwise() {
+    let dir = tempfile::tempdir().unwrap();
+    let demos = dir.path().join("reach_demos.mcap");
+    let train = |name: &str, generator: &str| {
+        let config = dir.path().join(format!("{name}.toml"));
+        std::fs::write(&config, reach_demos_config(&demos, generator)).unwrap();
+        let run = dir.path().join(name);
+        xtask(&[
+            "train",
+            "--config",
+            config.to_str().unwrap(),
+            "--run-dir",
+            run.to_str().unwrap(),
+        ])
+    };
+    let made = train("jittered", "[demos.generator]\nwaypoint_jitter = 0.004\n");
+    assert!(made.status.success(), "{}", stderr(&made));
+    let text = inspect(demos.to_str().unwrap());
+    assert!(text.contains("waypoint_jitter = 0.004"), "{text}");
+    assert!(
+        text.contains("2 episodes") || text.contains("episodes      2"),
+        "{text}"
+    );
+    let bytes = std::fs::read(&demos).unwrap();
+
+    // The same file under a config that means clean demos: refused, naming file and key.
+    let refused = train("clean", "[demos.generator]\n");
+    assert!(!refused.status.success());
+    let err = stderr(&refused);
+    assert!(
+        err.contains("reach_demos.mcap") && err.contains("generator.waypoint_jitter"),
+        "{err}"
+    );
+    // Without the table the file is not checked; nothing rewrote it.
+    let unchecked = train("unchecked", "");
+    assert!(unchecked.status.success(), "{}", stderr(&unchecked));
+    assert_eq!(std::fs::read(&demos).unwrap(), bytes);
+
+    // The table is the arm demonstrator's: refused for another environment, naming it.
+    let config = dir.path().join("pendulum.toml");
+    std::fs::write(
+        &config,
+        "[env]\nkind = \"pendulum\"\n[algo]\nkind = \"ddpg\"\n[demos]\nfile = \"d.mcap\"\n\
+         [demos.generator]\nwaypoint_jitter = 0.1\n",
+    )
+    .unwrap();
+    let output = xtask(&["train", "--config", config.to_str().unwrap()]);
+    assert!(!output.status.success());
+    let err = stderr(&output);
+    assert!(
+        err.contains("pendulum.toml") && err.contains("[demos] generator"),
+        "{err}"
+    );
+}

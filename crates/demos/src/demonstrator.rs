@@ -99,12 +99,22 @@ impl ScriptedDemonstrator {
     }
 
     fn draw_jitter(&mut self) -> [f64; 3] {
-        let std = self.options.waypoint_jitter as f64;
+        self.draw_offset(self.options.waypoint_jitter, 3)
+    }
+
+    /// `axes` (2: x and y, 3: also z) normal offsets of standard deviation `std`, clipped to
+    /// two; none drawn when `std` is 0.
+    fn draw_offset(&mut self, std: f32, axes: usize) -> [f64; 3] {
+        let std = std as f64;
         if std <= 0.0 {
             return [0.0; 3];
         }
         let normal = Normal::new(0.0, std).expect("std is finite and positive");
-        [0, 1, 2].map(|_| normal.sample(&mut self.rng).clamp(-2.0 * std, 2.0 * std))
+        let mut offset = [0.0; 3];
+        for v in offset.iter_mut().take(axes) {
+            *v = normal.sample(&mut self.rng).clamp(-2.0 * std, 2.0 * std);
+        }
+        offset
     }
 
     fn command_to_action(&self, command: Command, view: &ObsView, action: &mut [f32]) {
@@ -171,9 +181,12 @@ impl Policy for ScriptedDemonstrator {
         self.step = 0;
         self.carried = 0;
         self.released = false;
+        let grasp = self.draw_jitter();
+        let place = self.draw_jitter();
+        let off_centre = self.draw_offset(self.options.grasp_jitter, 2);
         self.jitter = Jitter {
-            grasp: self.draw_jitter(),
-            place: self.draw_jitter(),
+            grasp: [0, 1, 2].map(|k| grasp[k] + off_centre[k]),
+            place,
         };
         self.poor = None;
         if self.options.poor_fraction > 0.0 && self.rng.random::<f32>() < self.options.poor_fraction

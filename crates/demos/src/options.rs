@@ -13,6 +13,12 @@ pub struct DemoOptions {
     /// point, placing/goal point, push contact point), drawn at the start of the episode and
     /// clipped to two standard deviations. Default 0.
     pub waypoint_jitter: f32,
+    /// Standard deviation (m) of a per-episode horizontal (x, y) offset added to every grasp
+    /// point (and push contact point) only, drawn at the start of the episode and clipped to two standard deviations:
+    /// the demos hold their blocks off centre and still place them where they belong (the
+    /// demonstrator places the object, not the hand), showing how to correct for a grasp
+    /// that a learned policy makes off centre. Default 0.
+    pub grasp_jitter: f32,
     /// Fraction of episodes made deliberately poor: a stretch of uniform random actions, or
     /// (grasping tasks) the block released too early while carried. Default 0.
     pub poor_fraction: f32,
@@ -31,6 +37,7 @@ impl Default for DemoOptions {
         DemoOptions {
             action_noise: 0.0,
             waypoint_jitter: 0.0,
+            grasp_jitter: 0.0,
             poor_fraction: 0.0,
             only_successful: false,
             max_attempts_factor: 10,
@@ -61,6 +68,13 @@ impl DemoOptions {
                 self.waypoint_jitter,
             ));
         }
+        if !(self.grasp_jitter >= 0.0 && self.grasp_jitter.is_finite()) {
+            return Err(bad(
+                "grasp_jitter",
+                "a finite value >= 0 (metres)",
+                self.grasp_jitter,
+            ));
+        }
         if !(0.0..=1.0).contains(&self.poor_fraction) {
             return Err(bad(
                 "poor_fraction",
@@ -82,6 +96,7 @@ impl DemoOptions {
     pub fn metadata(&self) -> Vec<(String, String)> {
         vec![
             ("action_noise".into(), self.action_noise.to_string()),
+            ("grasp_jitter".into(), self.grasp_jitter.to_string()),
             ("only_successful".into(), self.only_successful.to_string()),
             ("poor_fraction".into(), self.poor_fraction.to_string()),
             ("waypoint_jitter".into(), self.waypoint_jitter.to_string()),

@@ -336,3 +336,61 @@ fn gen_demos_and_inspect_commands() {
     .unwrap_err();
     assert!(matches!(err, DemoError::UnknownTask(_)), "{err}");
 }
+
+/// The gripper's horizontal offset from the object at the first step the object is 2 cm above
+/// its start, per episode that lifts it (PickAndPlace layout: gripper, then object).
+fn grasp_offsets(episodes: &[herd_core::Episode]) -> Vec<f32> {
+    episodes
+        .iter()
+        .filter_map(|e| {
+            let start_z = e.observation(0)[5];
+            (0..=e.len())
+                .map(|t| e.observation(t))
+                .find_map(|o| (o[5] > start_z + 0.02).then(|| (o[0] - o[3]).hypot(o[1] - o[4])))
+        })
+        .collect()
+}
+
+#[test]
+fn grasp_jitter_holds_the_object_off_centre_and_still_places_it() {
+    let config = config(Task::PickPlace);
+    let clean = generate(&config, 8, 5, &no_scene(), 2, None).unwrap();
+    let jittered = DemoOptions {
+        grasp_jitter: 0.008,
+        ..no_scene()
+    };
+    let jittered = generate(&config, 8, 5, &jittered, 2, None).unwrap();
+    let (clean_offsets, offsets) = (
+        grasp_offsets(&clean.episodes),
+        grasp_offsets(&jittered.episodes),
+    );
+    // Clean grasps are centred to about a millimetre; the fingers re-centre the object
+    // across them, so the jitter shows along them.
+    assert!(
+        clean_offsets.iter().all(|&d| d < 0.0015),
+        "{clean_offsets:?}"
+    );
+    assert_eq!(offsets.len(), clean_offsets.len());
+    assert!(
+        offsets.iter().filter(|&&d| d > 0.0025).count() >= 4,
+        "{offsets:?}"
+    );
+    assert!(
+        offsets.iter().all(|&d| d <= 0.017),
+        "clipped at 2 std: {offsets:?}"
+    );
+    assert!(
+        jittered.report.success_rate >= 0.75,
+        "{}",
+        jittered.report.success_rate
+    );
+    // Unset, nothing is drawn: the clean demos are those of the default options.
+    let default = generate(&config, 8, 5, &DemoOptions::default(), 2, None).unwrap();
+    assert_eq!(default.episodes, clean.episodes);
+    let bad = DemoOptions {
+        grasp_jitter: f32::NAN,
+        ..no_scene()
+    };
+    let err = generate(&config, 1, 0, &bad, 1, None).unwrap_err();
+    assert!(err.to_string().contains("grasp_jitter"), "{err}");
+}

@@ -23,8 +23,10 @@
 //! that release block 1 at its goal (the fingers opened wider than a block after it first got
 //! there), its horizontal offset from block 0's centre at that moment, its height above the
 //! top of block 0 (block 1's centre minus block 0's minus one 5 cm block) and how far the
-//! gripper moved horizontally over the step that ended with the release, for those where it
-//! stayed and those where it left.
+//! gripper moved horizontally over the step that ended with the release, and how far off block
+//! 1's centre the gripper held it the step before (a block held off centre is let go off
+//! centre when the hand, not the block, is put over the tower), for those where it stayed
+//! and those where it left.
 //! Files with the commanded tool target observed (`[env] observe_tool_target`, 3 more values
 //! at the end) read the same.
 
@@ -97,6 +99,8 @@ fn main() {
     // At the release: block 1's height above block 0's top, the gripper's horizontal move.
     let (mut height_stayed, mut height_left) = (Vec::new(), Vec::new());
     let (mut move_stayed, mut move_left) = (Vec::new(), Vec::new());
+    // The step before that release: how far off block 1's centre the gripper held it.
+    let (mut grip_stayed, mut grip_left) = (Vec::new(), Vec::new());
     for episode in &file.episodes {
         let t_end = episode.len();
         let goal = episode.desired_goal(t_end - 1);
@@ -159,14 +163,26 @@ fn main() {
                     let height = o[8] - o[5] - BLOCK;
                     let before = episode.observation(r.saturating_sub(1));
                     let moved = (o[0] - before[0]).hypot(o[1] - before[1]);
-                    let (offsets, heights, moves) = if at_end[1] {
-                        (&mut release_stayed, &mut height_stayed, &mut move_stayed)
+                    let grip = (before[0] - before[6]).hypot(before[1] - before[7]);
+                    let (offsets, heights, moves, grips) = if at_end[1] {
+                        (
+                            &mut release_stayed,
+                            &mut height_stayed,
+                            &mut move_stayed,
+                            &mut grip_stayed,
+                        )
                     } else {
-                        (&mut release_left, &mut height_left, &mut move_left)
+                        (
+                            &mut release_left,
+                            &mut height_left,
+                            &mut move_left,
+                            &mut grip_left,
+                        )
                     };
                     offsets.push(offset);
                     heights.push(height);
                     moves.push(moved);
+                    grips.push(grip);
                 }
                 if !at_end[1] {
                     lifted_not_placed += 1;
@@ -235,6 +251,11 @@ fn main() {
         metres(height_left),
         metres(move_stayed),
         metres(move_left)
+    );
+    println!(
+        "    the step before it, the gripper's horizontal offset from block 1's centre (median): stayed {}, left {}",
+        metres(grip_stayed),
+        metres(grip_left)
     );
     println!(
         "block 0 placed but block 1 never lifted: {never_lifted} ({:.2}); gripper to block 1 at the end, median {}",

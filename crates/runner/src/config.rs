@@ -66,6 +66,12 @@ pub struct DemoSettings {
     /// Stack, the second block).
     #[serde(default = "whole_demo")]
     pub reset_window: [f32; 2],
+    /// How the demo file was made on purpose imperfect or varied (herd-demos' `DemoOptions`,
+    /// `cargo xtask gen-demos --action-noise …`); absent = not checked. `train` generates a
+    /// missing file with these settings, and refuses an existing file whose recorded
+    /// `generator.*` settings differ (the file then holds other demos than the config means).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub generator: Option<DemoGenerator>,
     /// Zuo et al.'s supervised margin loss on the critic; absent = none.
     #[serde(default)]
     pub supervised_critic: Option<SupervisedCriticSettings>,
@@ -73,6 +79,49 @@ pub struct DemoSettings {
     /// fixed proportions) in place of the plain replay + N_D demo rows; absent = none.
     #[serde(default)]
     pub integrated_replay: Option<IntegratedReplaySettings>,
+}
+
+/// `[demos.generator]`: the scripted demonstrator's spoiling and variation settings a demo file
+/// is made with (herd-demos' `DemoOptions`; each 0 by default, the clean demonstrator).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DemoGenerator {
+    /// Gaussian noise std added to every action \[0\]; finite, >= 0.
+    #[serde(default)]
+    pub action_noise: f32,
+    /// Std (m) of per-episode waypoint offsets \[0\]; finite, >= 0.
+    #[serde(default)]
+    pub waypoint_jitter: f32,
+    /// Std (m) of a per-episode horizontal offset of the grasp point alone (blocks held off
+    /// centre, placed where they belong all the same) \[0\]; finite, >= 0.
+    #[serde(default)]
+    pub grasp_jitter: f32,
+    /// Fraction of deliberately poor episodes \[0\]; in [0, 1].
+    #[serde(default)]
+    pub poor_fraction: f32,
+}
+
+impl DemoGenerator {
+    /// The demonstrator options these settings stand for.
+    pub fn options(&self) -> herd_demos::DemoOptions {
+        herd_demos::DemoOptions {
+            action_noise: self.action_noise,
+            waypoint_jitter: self.waypoint_jitter,
+            grasp_jitter: self.grasp_jitter,
+            poor_fraction: self.poor_fraction,
+            ..Default::default()
+        }
+    }
+
+    /// `(key, value)` as a demo file's `generator.<key>` metadata records them.
+    pub fn entries(&self) -> [(&'static str, f32); 4] {
+        [
+            ("action_noise", self.action_noise),
+            ("waypoint_jitter", self.waypoint_jitter),
+            ("grasp_jitter", self.grasp_jitter),
+            ("poor_fraction", self.poor_fraction),
+        ]
+    }
 }
 
 /// The default `demos.reset_window`: reset states from anywhere in a demo.
@@ -830,6 +879,44 @@ impl TrainConfig {
                 );
             }
             real("demos.reset_fraction", d.reset_fraction, 0.0, 1.0, false)?;
+            if let Some(g) = &d.generator {
+                if !matches!(self.env, EnvConfig::Arm(_)) {
+                    return fail(
+                        "demos.generator",
+                        "{ … }".into(),
+                        "the demonstrator settings apply to the arm's scripted demonstrator only"
+                            .into(),
+                    );
+                }
+                real(
+                    "demos.generator.action_noise",
+                    g.action_noise,
+                    0.0,
+                    1.0e3,
+                    false,
+                )?;
+                real(
+                    "demos.generator.waypoint_jitter",
+                    g.waypoint_jitter,
+                    0.0,
+                    1.0,
+                    false,
+                )?;
+                real(
+                    "demos.generator.grasp_jitter",
+                    g.grasp_jitter,
+                    0.0,
+                    1.0,
+                    false,
+                )?;
+                real(
+                    "demos.generator.poor_fraction",
+                    g.poor_fraction,
+                    0.0,
+                    1.0,
+                    false,
+                )?;
+            }
             let [lo, hi] = d.reset_window;
             if !(lo.is_finite() && hi.is_finite() && 0.0 <= lo && lo < hi && hi <= 1.0) {
                 return fail(

@@ -151,6 +151,32 @@ pub fn check_env_config(
     )))
 }
 
+/// Refuses a demo file whose recorded demonstrator settings (`generator.<key>` metadata; a
+/// key the file lacks counts as 0, as files from before that setting) differ from the
+/// config's `[demos.generator]`, naming the first that differs.
+pub fn check_generator(
+    path: &Path,
+    meta: &herd_record::DemoMeta,
+    generator: &crate::config::DemoGenerator,
+) -> Result<(), RunError> {
+    for (key, wanted) in generator.entries() {
+        let recorded = meta.generator.get(key).map(String::as_str).unwrap_or("0");
+        let same = recorded.parse::<f32>().is_ok_and(|v| v == wanted);
+        if !same {
+            return Err(RunError::Config {
+                file: path.to_path_buf(),
+                message: format!(
+                    "the demos were generated with `generator.{key}` = {recorded}, the config's \
+                     [demos.generator] {key} = {wanted}: regenerate them (`cargo xtask gen-demos \
+                     --{} {wanted}`, or remove the file and `train` makes it) or fix the config",
+                    key.replace('_', "-")
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
 impl Demos {
     /// Loads `settings.file`, refusing a file made for another task, action mode, dimensions
     /// or robot before any training starts.
@@ -171,6 +197,9 @@ impl Demos {
             let file = herd_record::read_demo_file(path, &expect, ReadMode::Strict)?;
             check_robot(path, &file.meta, env)?;
             check_env_config(path, &file.meta, env)?;
+            if let Some(generator) = &settings.generator {
+                check_generator(path, &file.meta, generator)?;
+            }
             (file.episodes, file.seeds)
         };
         for (i, e) in episodes.iter().enumerate() {

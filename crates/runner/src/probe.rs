@@ -117,6 +117,7 @@ pub fn probe_q_filter(
             behaviour_cloning: None,
             reset_fraction: 0.0,
             reset_window: [0.0, 1.0],
+            generator: None,
             supervised_critic: None,
             integrated_replay: None,
         },
@@ -127,7 +128,9 @@ pub fn probe_q_filter(
         }
     };
     if let Some(file) = demo_file {
+        // Another file than the run's: whatever it was generated with is the question.
         settings.file = file.to_path_buf();
+        settings.generator = None;
     }
     // Every episode may be drawn unless only the training demos are asked for; the seeds are
     // needed for the replays.

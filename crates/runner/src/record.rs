@@ -247,6 +247,7 @@ pub fn generate_demos(
             let spoiled = [
                 ("action_noise", options.action_noise),
                 ("waypoint_jitter", options.waypoint_jitter),
+                ("grasp_jitter", options.grasp_jitter),
                 ("poor_fraction", options.poor_fraction),
             ];
             if let Some(&(field, value)) = spoiled.iter().find(|(_, v)| *v != 0.0) {

@@ -229,7 +229,8 @@ fn render() -> String {
     }
     enums.insert("GoalStrategy", variants(HER_SOURCE, "GoalStrategy"));
     let arm = "[env]\nkind = \"arm\"\n[algo]\nkind = \"ddpg\"\n[demos]\nfile = \"d.mcap\"\n\
-               [demos.behaviour_cloning]\n[demos.supervised_critic]\n[demos.integrated_replay]\n";
+               [demos.behaviour_cloning]\n[demos.supervised_critic]\n[demos.integrated_replay]\n\
+               [demos.generator]\n";
     let dqn = "[env]\nkind = \"bit_flip\"\nn = 8\n[algo]\nkind = \"dqn\"\n";
     let driving = "[env]\nkind = \"driving\"\n[algo]\nkind = \"ddpg\"\n";
     let sim = |name: &str| fields(&body(SIM_SOURCE, &format!("pub struct {name} {{")), true);
@@ -363,6 +364,15 @@ fn render() -> String {
             defaults: Some(defaults_of(arm, &["demos", "supervised_critic"])),
         },
         Section {
+            heading: "`[demos.generator]`",
+            intro: "The scripted demonstrator's settings the demo file is made with (absent = \
+                    not checked): `train` generates a missing file with them and refuses an \
+                    existing one whose recorded `generator.*` metadata differ. The same as \
+                    `cargo xtask gen-demos`' options of those names.",
+            fields: runner("DemoGenerator"),
+            defaults: Some(defaults_of(arm, &["demos", "generator"])),
+        },
+        Section {
             heading: "`[demos.integrated_replay]`",
             intro: "Zuo et al.'s integrated replay (absent = none): herd-buffers' \
                     `MixProportions` and the runner's `reward_threshold`. The three fractions \
@@ -384,6 +394,7 @@ fn render() -> String {
         ("BehaviourCloningSettings", "`[demos.behaviour_cloning]`"),
         ("SupervisedCriticSettings", "`[demos.supervised_critic]`"),
         ("IntegratedReplaySettings", "`[demos.integrated_replay]`"),
+        ("DemoGenerator", "`[demos.generator]`"),
     ]
     .into();
 
@@ -457,7 +468,8 @@ fn every_key_of_a_resolved_config_is_documented() {
     // A config with every optional table, serialised: each of its keys has a row.
     let text = render();
     let arm = "[env]\nkind = \"arm\"\n[algo]\nkind = \"ddpg\"\n[demos]\nfile = \"d.mcap\"\n\
-               [demos.behaviour_cloning]\n[demos.supervised_critic]\n[demos.integrated_replay]\n";
+               [demos.behaviour_cloning]\n[demos.supervised_critic]\n[demos.integrated_replay]\n\
+               [demos.generator]\n";
     fn keys(table: &toml::Table, out: &mut Vec<String>) {
         for (key, value) in table {
             match value {
