@@ -99,28 +99,23 @@ pub struct DemoGenerator {
     /// Fraction of deliberately poor episodes \[0\]; in [0, 1].
     #[serde(default)]
     pub poor_fraction: f32,
+    /// Only successful episodes kept \[false\].
+    #[serde(default)]
+    pub only_successful: bool,
 }
 
 impl DemoGenerator {
-    /// The demonstrator options these settings stand for.
+    /// The demonstrator options these settings stand for (what generates the file, and
+    /// whose `DemoOptions::metadata` an existing file must have recorded).
     pub fn options(&self) -> herd_demos::DemoOptions {
         herd_demos::DemoOptions {
             action_noise: self.action_noise,
             waypoint_jitter: self.waypoint_jitter,
             grasp_jitter: self.grasp_jitter,
             poor_fraction: self.poor_fraction,
+            only_successful: self.only_successful,
             ..Default::default()
         }
-    }
-
-    /// `(key, value)` as a demo file's `generator.<key>` metadata records them.
-    pub fn entries(&self) -> [(&'static str, f32); 4] {
-        [
-            ("action_noise", self.action_noise),
-            ("waypoint_jitter", self.waypoint_jitter),
-            ("grasp_jitter", self.grasp_jitter),
-            ("poor_fraction", self.poor_fraction),
-        ]
     }
 }
 
@@ -888,34 +883,18 @@ impl TrainConfig {
                             .into(),
                     );
                 }
-                real(
-                    "demos.generator.action_noise",
-                    g.action_noise,
-                    0.0,
-                    1.0e3,
-                    false,
-                )?;
-                real(
-                    "demos.generator.waypoint_jitter",
-                    g.waypoint_jitter,
-                    0.0,
-                    1.0,
-                    false,
-                )?;
-                real(
-                    "demos.generator.grasp_jitter",
-                    g.grasp_jitter,
-                    0.0,
-                    1.0,
-                    false,
-                )?;
-                real(
-                    "demos.generator.poor_fraction",
-                    g.poor_fraction,
-                    0.0,
-                    1.0,
-                    false,
-                )?;
+                if let Err(herd_demos::DemoError::Option {
+                    field,
+                    expected,
+                    found,
+                }) = g.options().validate()
+                {
+                    return fail(
+                        &format!("demos.generator.{field}"),
+                        found,
+                        format!("expected {expected}"),
+                    );
+                }
             }
             let [lo, hi] = d.reset_window;
             if !(lo.is_finite() && hi.is_finite() && 0.0 <= lo && lo < hi && hi <= 1.0) {
@@ -1252,6 +1231,35 @@ mod tests {
                 ..
             }
         ));
+    }
+
+    #[test]
+    fn demo_generator_values_are_checked_as_herd_demos_checks_them() {
+        let arm = "[env]\nkind = \"arm\"\n[algo]\nkind = \"ddpg\"\n[demos]\nfile = \"d.mcap\"\n\
+                   [demos.generator]\n";
+        for (key, value) in [
+            ("grasp_jitter", "-0.01"),
+            ("waypoint_jitter", "nan"),
+            ("action_noise", "inf"),
+            ("poor_fraction", "1.5"),
+        ] {
+            let text = format!("{arm}{key} = {value}\n");
+            let err = TrainConfig::from_toml(&text, Path::new("configs/g.toml"))
+                .unwrap_err()
+                .to_string();
+            assert!(
+                err.contains("configs/g.toml")
+                    && err.contains(&format!("[demos.generator] {key} =")),
+                "{key}: {err}"
+            );
+        }
+        let text = format!("{arm}grasp_jitter = 0.008\nonly_successful = true\n");
+        let c = TrainConfig::from_toml(&text, Path::new("g.toml")).unwrap();
+        let options = c.demos.unwrap().generator.unwrap().options();
+        assert_eq!(
+            (options.grasp_jitter, options.only_successful),
+            (0.008, true)
+        );
     }
 
     #[test]

@@ -151,24 +151,31 @@ pub fn check_env_config(
     )))
 }
 
-/// Refuses a demo file whose recorded demonstrator settings (`generator.<key>` metadata; a
-/// key the file lacks counts as 0, as files from before that setting) differ from the
-/// config's `[demos.generator]`, naming the first that differs.
+/// Refuses a demo file whose recorded demonstrator settings (`generator.<key>` metadata, as
+/// herd-demos' `DemoOptions::metadata` writes them; a key the file lacks counts as its
+/// default, as in files from before that setting) differ from the config's
+/// `[demos.generator]`, naming the first that differs.
 pub fn check_generator(
     path: &Path,
     meta: &herd_record::DemoMeta,
     generator: &crate::config::DemoGenerator,
 ) -> Result<(), RunError> {
-    for (key, wanted) in generator.entries() {
-        let recorded = meta.generator.get(key).map(String::as_str).unwrap_or("0");
-        let same = recorded.parse::<f32>().is_ok_and(|v| v == wanted);
+    let defaults = herd_demos::DemoOptions::default().metadata();
+    for ((key, wanted), (_, default)) in generator.options().metadata().into_iter().zip(defaults) {
+        let recorded = meta.generator.get(&key).unwrap_or(&default);
+        let same = *recorded == wanted
+            || matches!(
+                (recorded.parse::<f32>(), wanted.parse::<f32>()),
+                (Ok(a), Ok(b)) if a == b
+            );
         if !same {
             return Err(RunError::Config {
                 file: path.to_path_buf(),
                 message: format!(
                     "the demos were generated with `generator.{key}` = {recorded}, the config's \
-                     [demos.generator] {key} = {wanted}: regenerate them (`cargo xtask gen-demos \
-                     --{} {wanted}`, or remove the file and `train` makes it) or fix the config",
+                     [demos.generator] {key} = {wanted}: regenerate them with the config's \
+                     settings (`cargo xtask gen-demos --{} …`, or remove the file and `train` \
+                     makes it) or fix the config",
                     key.replace('_', "-")
                 ),
             });

@@ -13,7 +13,7 @@ use crate::agent::Agent;
 use crate::checkpoint;
 use crate::record::{recording_meta, write_episodes};
 use crate::rollout::{Acting, Start};
-use crate::train::build_rollouts;
+use crate::train::{build_rollouts, thread_pool};
 use herd_demos::episode_seed;
 
 /// The one-line summary of an evaluation (`--json`).
@@ -167,11 +167,7 @@ pub fn evaluate_with(
         None => None,
         Some(d) => Some(scorer(&config, checkpoint_path, d, seed)?),
     };
-    let threads = config.training.threads;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|source| RunError::ThreadPool { threads, source })?;
+    let pool = thread_pool(&config)?;
     let n_envs = episodes.clamp(1, 10);
     let mut rollouts = build_rollouts(&config, n_envs, seed)?;
     let spec = rollouts.spec().clone();
@@ -192,7 +188,7 @@ pub fn evaluate_with(
         for e in round.episodes.into_iter().take(episodes - done) {
             let (won, got) = match &scorer {
                 None => (e.success(), e.episode_return() as f64),
-                Some(env) => rescore(env.as_ref(), &e),
+                Some(reward) => rescore(reward.as_ref(), &e),
             };
             success += won as u8 as f64;
             ret += got;
@@ -264,25 +260,23 @@ fn scorer(
     })
 }
 
-/// Success (the last step's) and return of `episode` judged by `env`'s reward: step `t`'s
-/// reward is that of the goal reached after it, `achieved_goal(t + 1)`, against the goal of
-/// step `t`, as the environment computes it.
-fn rescore(env: &dyn herd_core::GoalReward, episode: &herd_core::Episode) -> (bool, f64) {
+/// Success (the last step's) and return of `episode` judged by `reward`: step `t`'s reward is
+/// that of the goal reached after it, `achieved_goal(t + 1)`, against the goal of step `t`, as
+/// the environment computes it.
+fn rescore(reward: &dyn herd_core::GoalReward, episode: &herd_core::Episode) -> (bool, f64) {
     let t_end = episode.len();
-    let mut reward = [0.0f32];
-    let mut ret = 0.0f64;
-    for t in 0..t_end {
-        env.compute_reward(
-            episode.achieved_goal(t + 1),
-            episode.desired_goal(t),
-            &mut reward,
-        );
-        ret += reward[0] as f64;
+    if t_end == 0 {
+        return (false, 0.0);
     }
-    let won = t_end > 0
-        && env.is_success(
-            episode.achieved_goal(t_end),
-            episode.desired_goal(t_end - 1),
-        );
-    (won, ret)
+    let mut rewards = vec![0.0f32; t_end];
+    reward.compute_reward(
+        &episode.achieved_goals[episode.goal_dim..],
+        &episode.desired_goals,
+        &mut rewards,
+    );
+    let won = reward.is_success(
+        episode.achieved_goal(t_end),
+        episode.desired_goal(t_end - 1),
+    );
+    (won, rewards.iter().map(|&r| r as f64).sum())
 }

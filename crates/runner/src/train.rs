@@ -160,7 +160,8 @@ fn run_files(run_dir: &Path) -> Result<Vec<PathBuf>, RunError> {
     Ok(files)
 }
 
-fn thread_pool(config: &TrainConfig) -> Result<rayon::ThreadPool, RunError> {
+/// The rayon pool of `config.training.threads` threads.
+pub(crate) fn thread_pool(config: &TrainConfig) -> Result<rayon::ThreadPool, RunError> {
     let threads = config.training.threads;
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
