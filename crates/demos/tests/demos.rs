@@ -59,7 +59,7 @@ fn scripted_demonstrator_succeeds_on_every_task() {
     }
 }
 
-/// Stack with three blocks: 376 of 400 measured episodes succeed (seeds 0 and 1, 94 %); the
+/// Stack with three blocks: 363 of 400 measured episodes succeed (seeds 0 and 1, 200 each, 91 %); the
 /// bar is 90 %, and 40 episodes must reach it minus 7.5 points. Before the empty hand crossed
 /// the two-block tower high enough, the script knocked it over on the way to the third block
 /// and succeeded in 45 of 100.
