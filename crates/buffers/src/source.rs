@@ -11,7 +11,8 @@ use crate::{BufferError, HerConfig, IntegratedReplay, MixProportions, ReplayBuff
 /// * [`BatchSource::Replay`]: all rows from the agent's own replay (DDPG + HER).
 /// * [`BatchSource::WithDemos`]: `rows − demo_rows` rows from the own replay, then
 ///   `demo_rows` rows from a demonstration buffer, flagged `is_demo` (Nair et al. 2018,
-///   section 4.1; HER relabelling applies to both).
+///   section 4.1; HER relabelling applies to both unless `demo_her` says otherwise for the
+///   demo rows).
 /// * [`BatchSource::Integrated`]: Zuo et al.'s integrated replay mixed by
 ///   [`MixProportions`] ([`IntegratedReplay::sample_mixed`]).
 ///
@@ -29,6 +30,10 @@ pub enum BatchSource {
         demo: ReplayBuffer,
         /// Demonstration rows in each batch.
         demo_rows: usize,
+        /// Relabelling of the demo rows; `None`: the batch's (`her` of
+        /// [`BatchSource::sample_into`]). [`HerConfig::none`] keeps each demonstration's
+        /// own goal.
+        demo_her: Option<HerConfig>,
     },
     /// Zuo et al.'s integrated replay.
     Integrated {
@@ -88,6 +93,7 @@ impl BatchSource {
                 replay,
                 demo,
                 demo_rows,
+                demo_her,
             } => {
                 if *demo_rows > rows {
                     return Err(BufferError::DemoRows {
@@ -97,7 +103,8 @@ impl BatchSource {
                 }
                 replay.sample(rng, rows - demo_rows, her, reward, false, out)?;
                 if *demo_rows > 0 {
-                    demo.sample(rng, *demo_rows, her, reward, true, out)?;
+                    let demo_her = demo_her.as_ref().unwrap_or(her);
+                    demo.sample(rng, *demo_rows, demo_her, reward, true, out)?;
                 }
                 Ok(())
             }

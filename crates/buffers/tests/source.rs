@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{EqualityReward, episode};
+use common::{EqualityReward, episode, goal_index};
 use herd_buffers::{
     BatchSource, BufferError, GoalStrategy, HerConfig, IntegratedConfig, IntegratedReplay,
     MixProportions, ReplayBuffer, RingState,
@@ -35,6 +35,7 @@ fn with_demos_puts_the_demo_rows_last_and_flags_them() {
         replay: replay_with(0..3),
         demo,
         demo_rows: 3,
+        demo_her: None,
     };
     let mut batch = source.new_batch(8);
     let mut rng = ChaCha8Rng::seed_from_u64(1);
@@ -63,6 +64,38 @@ fn with_demos_puts_the_demo_rows_last_and_flags_them() {
             rows: 2
         }
     );
+}
+
+#[test]
+fn demo_rows_keep_their_goals_when_their_relabelling_is_none() {
+    let reward = EqualityReward::default();
+    let source = |demo_her| BatchSource::WithDemos {
+        replay: replay_with(0..3),
+        demo: replay_with(100..102),
+        demo_rows: 200,
+        demo_her,
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    let relabelled = |source: &BatchSource, rng: &mut ChaCha8Rng| {
+        let mut batch = source.new_batch(400);
+        source
+            .sample_into(rng, 400, &her(), Some(&reward), &mut batch)
+            .unwrap();
+        let count = |demo: bool| {
+            (0..400)
+                .filter(|&i| batch.is_demo[i] == demo && goal_index(&batch, i).is_some())
+                .count()
+        };
+        (count(false), count(true))
+    };
+    // The batch's relabelling (future_p = 0.8) for both parts of the batch ...
+    let (own, demo) = relabelled(&source(None), &mut rng);
+    let tolerance = common::binomial_tolerance(200, 0.8) as usize;
+    assert!(own.abs_diff(160) <= tolerance && demo.abs_diff(160) <= tolerance);
+    // ... or none for the demo rows, the own rows as before.
+    let (own, demo) = relabelled(&source(Some(HerConfig::none())), &mut rng);
+    assert!(own.abs_diff(160) <= tolerance, "{own}");
+    assert_eq!(demo, 0);
 }
 
 #[test]

@@ -66,6 +66,13 @@ pub struct DemoSettings {
     /// Stack, the second block).
     #[serde(default = "whole_demo")]
     pub reset_window: [f32; 2],
+    /// Whether hindsight relabelling applies to the demo rows as to the agent's own
+    /// \[true, as Nair et al. do\]. `false`: every demo row keeps the goal its demonstration
+    /// was made for, so behaviour cloning and the critic's demo rows show only the
+    /// demonstrated task (the agent's own rows are relabelled as `[her]` says). Not with
+    /// `integrated_replay`.
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
+    pub relabel: bool,
     /// How the demo file was made on purpose imperfect or varied (herd-demos' `DemoOptions`,
     /// `cargo xtask gen-demos --action-noise …`); absent = not checked. `train` generates a
     /// missing file with these settings, and refuses an existing file whose recorded
@@ -451,6 +458,9 @@ fn default_dqn_polyak() -> f32 {
 }
 fn yes() -> bool {
     true
+}
+fn is_true(value: &bool) -> bool {
+    *value
 }
 
 /// Exploration during training rollouts (evaluation is always noise-free).
@@ -957,6 +967,14 @@ impl TrainConfig {
                     );
                 }
             }
+            if !d.relabel && d.integrated_replay.is_some() {
+                return fail(
+                    "demos.relabel",
+                    "false".into(),
+                    "applies to the demo rows of the plain demo buffer, not to integrated_replay"
+                        .into(),
+                );
+            }
             if let Some(sc) = &d.supervised_critic {
                 real(
                     "demos.supervised_critic.epsilon",
@@ -1259,6 +1277,29 @@ mod tests {
         assert_eq!(
             (options.grasp_jitter, options.only_successful),
             (0.008, true)
+        );
+    }
+
+    #[test]
+    fn demo_relabelling_is_on_by_default_and_off_only_for_the_plain_demo_buffer() {
+        let arm = "[env]\nkind = \"arm\"\n[algo]\nkind = \"ddpg\"\n[demos]\nfile = \"d.mcap\"\n";
+        let c = TrainConfig::from_toml(arm, Path::new("r.toml")).unwrap();
+        let demos = c.demos.as_ref().unwrap();
+        assert!(demos.relabel);
+        // The default is not written into resolved configs (older runs' files stay as they were).
+        assert!(!c.to_toml().contains("relabel"));
+        let off = TrainConfig::from_toml(&format!("{arm}relabel = false\n"), Path::new("r.toml"));
+        let off = off.unwrap();
+        assert!(!off.demos.as_ref().unwrap().relabel);
+        assert!(off.to_toml().contains("relabel = false"));
+        let text =
+            format!("{arm}relabel = false\n[demos.integrated_replay]\nreward_threshold = -0.2\n");
+        let err = TrainConfig::from_toml(&text, Path::new("configs/r.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("configs/r.toml") && err.contains("[demos] relabel = false"),
+            "{err}"
         );
     }
 

@@ -117,6 +117,7 @@ pub fn probe_q_filter(
             behaviour_cloning: None,
             reset_fraction: 0.0,
             reset_window: [0.0, 1.0],
+            relabel: true,
             generator: None,
             supervised_critic: None,
             integrated_replay: None,

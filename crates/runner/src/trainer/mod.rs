@@ -709,6 +709,7 @@ fn batch_source(
             replay,
             demo: d.buffer.clone(),
             demo_rows: settings.demo_batch_size.unwrap_or(t.batch_size / 8),
+            demo_her: (!settings.relabel).then(HerConfig::none),
         });
     };
     let bad = |source| RunError::ConfigField {
