@@ -792,9 +792,7 @@ impl Stacker {
         self.picker
             .step(p, g, view.object(object), opening, dest, how, &jitter_here)
     }
-}
 
-impl Stacker {
     /// Where the block in hand goes: its goal, and for a block above the first, the top of
     /// the block beneath it as that block stood when this one was started (its goal height,
     /// its measured x and y; the goal until it is read). Block `b`'s goal sits on block
@@ -805,9 +803,10 @@ impl Stacker {
     /// placing over the goal.
     fn place_point(&self, goal: &[f64]) -> [f64; 3] {
         let own = goal3(goal, self.block);
+        // `beneath` is only read for a block above the first.
         match self.beneath {
-            Some(below) if self.block > 0 => [below[0], below[1], own[2]],
-            _ => own,
+            Some(below) => [below[0], below[1], own[2]],
+            None => own,
         }
     }
 }
