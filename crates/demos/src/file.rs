@@ -9,7 +9,7 @@ use crate::{DemoError, DemoOptions, Generated};
 
 /// The metadata of a demo file generated from `config` with `seed` and `options`: task, robot
 /// file and its SHA-256, action mode, seed, dimensions, step duration, and the generator
-/// settings (`generator.demonstrator`, the [`DemoOptions`], `generator.n_blocks` for Stack,
+/// settings (`generator.demonstrator`, `generator.revision` ([`crate::demonstrator_revision`]), the [`DemoOptions`], `generator.n_blocks` for Stack,
 /// and the run's `attempted` / `success_rate`).
 pub fn demo_meta(
     config: &ArmEnvConfig,
@@ -31,6 +31,10 @@ pub fn demo_meta(
     )?;
     let generator = &mut meta.generator;
     generator.insert("demonstrator".into(), "scripted".into());
+    generator.insert(
+        "revision".into(),
+        crate::demonstrator_revision(config.task).to_string(),
+    );
     for (key, value) in options.metadata() {
         generator.insert(key, value);
     }

@@ -30,6 +30,9 @@
 //!   output does not depend on the thread count; [`write_demo_file`] (metadata via
 //!   [`demo_meta`]); [`scene_frame`] converts herd-sim's `Scene` to herd-record's
 //!   `SceneFrame`.
+//! * [`demonstrator_revision`] — the script's revision per task, recorded in demo files as
+//!   `generator.revision` and raised with every change of what the script does
+//!   (`tests/revision.rs` pins each task's demos; docs/demo-format.md logs the revisions).
 //! * [`gen_demos_command`] / [`gen_demos_with_config`] → [`GenDemosSummary`] (with an
 //!   indicatif progress bar) and [`inspect_command`], called by `cargo xtask`.
 //!
@@ -110,6 +113,7 @@ mod generate;
 mod observation;
 mod options;
 mod params;
+mod revision;
 mod scene;
 mod script;
 
@@ -122,4 +126,5 @@ pub use file::{arm_meta, demo_meta, write_demo_file};
 pub use generate::{GenerateReport, Generated, episode_seed, generate, generate_with};
 pub use options::DemoOptions;
 pub use params::ScriptParams;
+pub use revision::{demonstrator_revision, recorded_revision};
 pub use scene::scene_frame;

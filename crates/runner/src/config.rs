@@ -76,7 +76,9 @@ pub struct DemoSettings {
     /// How the demo file was made on purpose imperfect or varied (herd-demos' `DemoOptions`,
     /// `cargo xtask gen-demos --action-noise …`); absent = not checked. `train` generates a
     /// missing file with these settings, and refuses an existing file whose recorded
-    /// `generator.*` settings differ (the file then holds other demos than the config means).
+    /// `generator.*` settings differ, or that herd's scripted demonstrator made at another
+    /// revision than this build's (`generator.revision`; docs/demo-format.md): the file then
+    /// holds other demos than the config means. Files of other demonstrators are not checked.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub generator: Option<DemoGenerator>,
     /// Zuo et al.'s supervised margin loss on the critic; absent = none.

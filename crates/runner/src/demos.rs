@@ -154,12 +154,43 @@ pub fn check_env_config(
 /// Refuses a demo file whose recorded demonstrator settings (`generator.<key>` metadata, as
 /// herd-demos' `DemoOptions::metadata` writes them; a key the file lacks counts as its
 /// default, as in files from before that setting) differ from the config's
-/// `[demos.generator]`, naming the first that differs.
+/// `[demos.generator]`, naming the first that differs; and a file made by herd's scripted
+/// demonstrator (`generator.demonstrator = scripted`) at another revision than this build's (`generator.revision`, absent in files made before
+/// revisions were recorded: 0; herd-demos' `demonstrator_revision`), which holds other
+/// demonstrations than this build makes with the same settings.
 pub fn check_generator(
     path: &Path,
     meta: &herd_record::DemoMeta,
     generator: &crate::config::DemoGenerator,
 ) -> Result<(), RunError> {
+    let scripted = meta
+        .generator
+        .get("demonstrator")
+        .is_some_and(|d| d == "scripted");
+    if let (true, Ok(task)) = (scripted, meta.task.parse::<herd_sim::Task>()) {
+        let ours = herd_demos::demonstrator_revision(task);
+        let value = meta.generator.get("revision").map(String::as_str);
+        let recorded = herd_demos::recorded_revision(value);
+        if recorded != Some(ours) {
+            let found = match (value, recorded) {
+                (None, _) => "no `generator.revision` (made before herd recorded the \
+                              demonstrator's revision, so by an earlier script)"
+                    .to_string(),
+                (Some(v), None) => format!("`generator.revision` = {v:?}, which is not a number"),
+                (Some(v), Some(_)) => format!("`generator.revision` = {v}"),
+            };
+            return Err(RunError::Config {
+                file: path.to_path_buf(),
+                message: format!(
+                    "the demos have {found}, this build's scripted demonstrator for `{task}` is \
+                     revision {ours} (docs/demo-format.md lists what each revision changed): \
+                     regenerate them (remove the file and `train` makes it, or `cargo xtask \
+                     gen-demos --overwrite …`) or drop [demos.generator] from the config to use \
+                     the file as it is"
+                ),
+            });
+        }
+    }
     let defaults = herd_demos::DemoOptions::default().metadata();
     for ((key, wanted), (_, default)) in generator.options().metadata().into_iter().zip(defaults) {
         let recorded = meta.generator.get(&key).unwrap_or(&default);

@@ -188,3 +188,69 @@ fn demos_recorded_with_other_env_settings_are_refused_naming_the_setting() {
     let settings: DemoSettings = toml::from_str(&format!("file = {old:?}")).unwrap();
     Demos::load(&settings, &EnvConfig::Arm(default), &spec).unwrap();
 }
+
+#[test]
+fn demos_of_another_demonstrator_revision_are_refused_when_the_config_names_the_generator() {
+    let arm = ArmEnvConfig::for_task(Task::Reach);
+    let options = DemoOptions {
+        record_scene: false,
+        ..Default::default()
+    };
+    let generated = generate(&arm, 2, 5, &options, 1, None).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("reach.mcap");
+    write_demo_file(&path, &arm, 5, &options, &generated).unwrap();
+    let file = read_demo_file(&path, &Expect::default(), ReadMode::Strict).unwrap();
+    let ours = herd_demos::demonstrator_revision(Task::Reach).to_string();
+    assert_eq!(file.meta.generator.get("revision"), Some(&ours));
+    let spec = ArmEnv::new(arm.clone()).unwrap().spec().clone();
+    let env = EnvConfig::Arm(arm);
+    let load = |path: &std::path::Path, generator: bool| {
+        let table = if generator { "\n[generator]\n" } else { "" };
+        let settings: DemoSettings = toml::from_str(&format!("file = {path:?}{table}")).unwrap();
+        Demos::load(&settings, &env, &spec)
+            .err()
+            .map(|e| e.to_string())
+    };
+    assert_eq!(load(&path, true), None, "this build's revision loads");
+
+    // The same episodes under another revision, no revision (files from before) and garbage.
+    for (name, revision) in [
+        ("older", Some("0")),
+        ("unversioned", None),
+        ("garbage", Some("x")),
+    ] {
+        let mut meta = file.meta.clone();
+        match revision {
+            Some(r) => meta.generator.insert("revision".into(), r.into()),
+            None => meta.generator.remove("revision"),
+        };
+        let other = dir.path().join(format!("{name}.mcap"));
+        let mut writer = DemoWriter::create(&other, &meta).unwrap();
+        for (episode, seed) in file.episodes.iter().zip(&file.seeds) {
+            writer.write_episode(episode, *seed, None).unwrap();
+        }
+        writer.finish().unwrap();
+        let err = load(&other, true).expect("another revision is refused");
+        assert!(err.contains(&format!("{name}.mcap")), "{err}");
+        assert!(err.contains("generator.revision"), "{err}");
+        assert!(err.contains(&format!("revision {ours}")), "{err}");
+        // Without [demos.generator] the config makes no claim about the demonstrator.
+        assert_eq!(load(&other, false), None, "{name} loads unchecked");
+    }
+    // A file that does not say herd's script made it (Python's `herd.demos.save`, other
+    // tools) has no revision to check.
+    let mut meta = file.meta.clone();
+    meta.generator.clear();
+    let foreign = dir.path().join("foreign.mcap");
+    let mut writer = DemoWriter::create(&foreign, &meta).unwrap();
+    for (episode, seed) in file.episodes.iter().zip(&file.seeds) {
+        writer.write_episode(episode, *seed, None).unwrap();
+    }
+    writer.finish().unwrap();
+    assert_eq!(
+        load(&foreign, true),
+        None,
+        "a file of another demonstrator loads"
+    );
+}
