@@ -172,7 +172,10 @@ pub(crate) fn thread_pool(config: &TrainConfig) -> Result<rayon::ThreadPool, Run
 /// Trains as `config` says, writing everything into `run_dir`. A directory that already
 /// holds a run is refused unless `options.overwrite` (then the old run's files are removed
 /// first; other files are left alone). The state is written once before the first cycle, so
-/// a run killed at any later point can be resumed.
+/// a run killed at any later point can be resumed. A run refused before that (demos, robot
+/// or checkpoint for `init_from` that do not fit) leaves no run behind: the files it wrote are
+/// removed, and the directory too if this call created it, so the same command can be run
+/// again once the cause is fixed.
 pub fn train(
     config: &TrainConfig,
     run_dir: &Path,
@@ -190,7 +193,9 @@ pub fn train_workers(
     options: &RunOptions,
     collective: Box<dyn Collective>,
 ) -> Result<TrainSummary, RunError> {
-    if collective.rank() == 0 {
+    let rank0 = collective.rank() == 0;
+    let created = rank0 && !run_dir.exists();
+    if rank0 {
         let existing = run_files(run_dir)?;
         if !existing.is_empty() {
             if !options.overwrite {
@@ -225,10 +230,32 @@ pub fn train_workers(
         )?;
     }
     thread_pool(config)?.install(|| {
-        let mut trainer = Trainer::new(config, run_dir, options, collective)?;
-        trainer.write_state()?;
-        trainer.run()
+        let started = Trainer::new(config, run_dir, options, collective).and_then(|mut t| {
+            t.write_state()?;
+            Ok(t)
+        });
+        match started {
+            Ok(mut trainer) => trainer.run(),
+            Err(e) => {
+                if rank0 {
+                    discard_unstarted(run_dir, created);
+                }
+                Err(e)
+            }
+        }
     })
+}
+
+/// Removes what a run refused before its first state file left in `run_dir` (its run files,
+/// and the directory when `created` and empty). Best effort: the refusal is what the caller
+/// reports, a file that cannot be removed only means a later run needs `--overwrite`.
+fn discard_unstarted(run_dir: &Path, created: bool) {
+    for file in run_files(run_dir).unwrap_or_default() {
+        let _ = std::fs::remove_file(file);
+    }
+    if created {
+        let _ = std::fs::remove_dir(run_dir);
+    }
 }
 
 /// Continues the run in `run_dir` from its state file. `config` must equal the run's own

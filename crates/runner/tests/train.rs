@@ -415,9 +415,24 @@ fn demos_feed_batches_and_files_for_other_tasks_are_refused() {
     .to_string();
     assert!(err.contains("other.mcap") && err.contains("task"), "{err}");
     assert!(
-        !dir.path().join("refused/progress.csv").exists(),
-        "training must not start"
+        !dir.path().join("refused").exists(),
+        "a refused run leaves no run directory behind"
     );
+    // So the same command refuses for the same reason again, not for the directory.
+    let again = train(
+        &refused,
+        &dir.path().join("refused"),
+        &RunOptions::default(),
+    )
+    .expect_err("refused")
+    .to_string();
+    assert_eq!(again, err);
+    // A directory that was there before stays, emptied of what the refused run wrote.
+    let mine = dir.path().join("mine");
+    std::fs::create_dir(&mine).unwrap();
+    std::fs::write(mine.join("notes.txt"), "mine").unwrap();
+    train(&refused, &mine, &RunOptions::default()).expect_err("refused");
+    assert_eq!(names(&mine), ["notes.txt"]);
 }
 
 /// The behaviour-cloning schedule: the Q-filter reports its acceptance only from
