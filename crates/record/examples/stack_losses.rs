@@ -1,0 +1,153 @@
+//! Where each block of a Stack-N episode is lost, from a demo or recording file of herd-sim's
+//! `stack` task with any number of blocks: `cargo run --release -p herd-record --example
+//! stack_losses -- <file.mcap>`.
+//!
+//! Reads herd-sim's Stack-N observation layout (docs/fetch-tasks.md): the gripper position
+//! (values 0–2), the N block positions (block `i` at `3 + 3 i`), the N positions relative to
+//! the gripper, then the two finger positions (at `3 + 6 N`; their sum is the opening). For
+//! each block it counts the episodes in which the block beneath ends at its goal (for block 0:
+//! all), those of them that lift the block (2 cm above its start height), and of all episodes
+//! those in which the block reaches its goal (within 5 cm) at some step, is let go there (the
+//! fingers opened wider than a block while it is at its goal) and ends there. Of the episodes
+//! where the block reached its goal and does not end there it says how it left for the last
+//! time: still in the hand (the gripper within 3 cm of it and closed on it: carried off, or
+//! never let go), with the block beneath (that one off its goal within 3 steps: the tower
+//! fell or was pushed), or alone after the hand let go: within 5 steps of the release (it fell
+//! off), else with the hand within 7 cm (knocked off by the hand) or else the next block within
+//! 7 cm (by the next block); and how many of those end on the table (within 1 cm of their start
+//! height).
+
+use herd_record::{Expect, ReadMode, read_demo_file};
+
+const THRESHOLD: f32 = 0.05;
+const LIFT: f32 = 0.02;
+const HOLD: f32 = 0.03;
+/// Finger opening (sum of both fingers) beyond a block's 5 cm width: released.
+const RELEASED: f32 = 0.056;
+const ON_TABLE: f32 = 0.01;
+/// A block that leaves its goal this few steps after the hand let go of it fell off.
+const SOON: usize = 5;
+/// The hand or the next block this close to a block as it leaves its goal: knocked off.
+const NEAR: f32 = 0.07;
+
+fn dist(a: &[f32], b: &[f32]) -> f32 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).powi(2))
+        .sum::<f32>()
+        .sqrt()
+}
+
+#[derive(Default)]
+struct Counts {
+    below_at_end: usize,
+    lifted: usize,
+    reached: usize,
+    let_go: usize,
+    at_end: usize,
+    lost_in_hand: usize,
+    lost_with_below: usize,
+    lost_alone: usize,
+    /// Of `lost_alone`: within `SOON` steps of being let go; else with the hand within
+    /// `NEAR`; else with the next block within `NEAR`.
+    alone_soon: usize,
+    alone_hand: usize,
+    alone_next: usize,
+    lost_on_table: usize,
+}
+
+fn main() {
+    let Some(path) = std::env::args().nth(1) else {
+        eprintln!("usage: stack_losses <file.mcap>");
+        std::process::exit(2);
+    };
+    let file = match read_demo_file(path.as_ref(), &Expect::default(), ReadMode::Strict) {
+        Ok(file) => file,
+        Err(e) => {
+            eprintln!("{e}");
+            std::process::exit(1);
+        }
+    };
+    let m = &file.meta;
+    let n = m.goal_dim / 3;
+    if m.task != "stack" || m.goal_dim % 3 != 0 || n == 0 || m.observation_dim < 10 + 15 * n {
+        eprintln!(
+            "{path}: expected a Stack-N file (task `stack`, goal_dim 3 N, observation_dim at least 10 + 15 N), found task `{}`, goal_dim {}, observation_dim {}",
+            m.task, m.goal_dim, m.observation_dim
+        );
+        std::process::exit(1);
+    }
+    let fingers = 3 + 6 * n;
+    let mut counts: Vec<Counts> = (0..n).map(|_| Counts::default()).collect();
+    for episode in &file.episodes {
+        let t_end = episode.len();
+        let goal = episode.desired_goal(t_end - 1);
+        let block = |s: usize, k: usize| episode.observation(s)[3 + 3 * k..6 + 3 * k].to_vec();
+        let at_goal = |s: usize, k: usize| dist(&block(s, k), &goal[3 * k..3 * k + 3]) < THRESHOLD;
+        for (k, c) in counts.iter_mut().enumerate() {
+            let start_z = block(0, k)[2];
+            if k == 0 || at_goal(t_end, k - 1) {
+                c.below_at_end += 1;
+                c.lifted += (0..=t_end).any(|s| block(s, k)[2] > start_z + LIFT) as usize;
+            }
+            let Some(last) = (0..=t_end).rev().find(|&s| at_goal(s, k)) else {
+                continue;
+            };
+            c.reached += 1;
+            c.let_go += (0..=t_end).any(|s| {
+                let o = episode.observation(s);
+                at_goal(s, k) && o[fingers] + o[fingers + 1] > RELEASED
+            }) as usize;
+            if last == t_end {
+                c.at_end += 1;
+                continue;
+            }
+            let o = episode.observation(last + 1);
+            let opening = o[fingers] + o[fingers + 1];
+            if dist(&o[0..3], &block(last + 1, k)) < HOLD && opening < RELEASED {
+                c.lost_in_hand += 1;
+            } else if k > 0 && (last + 1..=(last + 3).min(t_end)).any(|s| !at_goal(s, k - 1)) {
+                c.lost_with_below += 1;
+            } else {
+                c.lost_alone += 1;
+                let released = (0..=last).rev().find(|&s| {
+                    let o = episode.observation(s);
+                    o[fingers] + o[fingers + 1] > RELEASED
+                        && dist(&o[0..3], &block(s, k)) < 2.0 * HOLD
+                });
+                let here = block(last + 1, k);
+                if released.is_some_and(|r| last + 1 - r <= SOON) {
+                    c.alone_soon += 1;
+                } else if dist(&o[0..3], &here) < NEAR {
+                    c.alone_hand += 1;
+                } else if k + 1 < n && dist(&block(last + 1, k + 1), &here) < NEAR {
+                    c.alone_next += 1;
+                }
+            }
+            c.lost_on_table += (block(t_end, k)[2] < start_z + ON_TABLE) as usize;
+        }
+    }
+    let total = file.episodes.len();
+    println!("{path}: {total} episodes, {n} blocks");
+    for (k, c) in counts.iter().enumerate() {
+        println!(
+            "block {k}: block beneath at its goal at the end in {}, of them lifted in {}; \
+             reached its goal in {}, let go there in {}, at its goal at the end in {}; \
+             lost after reaching it: in the hand {}, with the block beneath {}, alone {} \
+             (within {SOON} steps of the release {}, the hand near {}, the next block near \
+             {}; {} of the lost end on the table)",
+            c.below_at_end,
+            c.lifted,
+            c.reached,
+            c.let_go,
+            c.at_end,
+            c.lost_in_hand,
+            c.lost_with_below,
+            c.lost_alone,
+            c.alone_soon,
+            c.alone_hand,
+            c.alone_next,
+            c.lost_on_table
+        );
+    }
+}
