@@ -3,27 +3,19 @@
 //! step: `cargo run --release -p herd-record --example goal_points -- <file.mcap> [threshold]`
 //! (threshold in metres, default 0.05 as the arm tasks).
 
-use herd_record::{Expect, ReadMode, read_demo_file};
+#[allow(dead_code)] // goal_points measures distances per point itself
+mod common;
+use common::file_from_args;
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let Some(path) = args.first() else {
-        eprintln!("usage: goal_points <file.mcap> [threshold]");
-        std::process::exit(2);
-    };
+    let (path, file) = file_from_args("goal_points <file.mcap> [threshold]");
     let threshold: f32 = match args.get(1).map(|s| s.parse()) {
         None => 0.05,
         Some(Ok(t)) => t,
         Some(Err(e)) => {
             eprintln!("threshold `{}`: {e}", args[1]);
             std::process::exit(2);
-        }
-    };
-    let file = match read_demo_file(path.as_ref(), &Expect::default(), ReadMode::Strict) {
-        Ok(file) => file,
-        Err(e) => {
-            eprintln!("{e}");
-            std::process::exit(1);
         }
     };
     let goal_dim = file.meta.goal_dim;

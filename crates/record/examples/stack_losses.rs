@@ -17,7 +17,8 @@
 //! 7 cm (by the next block); and how many of those end on the table (within 1 cm of their start
 //! height).
 
-use herd_record::{Expect, ReadMode, read_demo_file};
+mod common;
+use common::{dist, file_from_args};
 
 const THRESHOLD: f32 = 0.05;
 const LIFT: f32 = 0.02;
@@ -29,14 +30,6 @@ const ON_TABLE: f32 = 0.01;
 const SOON: usize = 5;
 /// The hand or the next block this close to a block as it leaves its goal: knocked off.
 const NEAR: f32 = 0.07;
-
-fn dist(a: &[f32], b: &[f32]) -> f32 {
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y).powi(2))
-        .sum::<f32>()
-        .sqrt()
-}
 
 #[derive(Default)]
 struct Counts {
@@ -57,17 +50,7 @@ struct Counts {
 }
 
 fn main() {
-    let Some(path) = std::env::args().nth(1) else {
-        eprintln!("usage: stack_losses <file.mcap>");
-        std::process::exit(2);
-    };
-    let file = match read_demo_file(path.as_ref(), &Expect::default(), ReadMode::Strict) {
-        Ok(file) => file,
-        Err(e) => {
-            eprintln!("{e}");
-            std::process::exit(1);
-        }
-    };
+    let (path, file) = file_from_args("stack_losses <file.mcap>");
     let m = &file.meta;
     let n = m.goal_dim / 3;
     if m.task != "stack" || m.goal_dim % 3 != 0 || n == 0 || m.observation_dim < 10 + 15 * n {

@@ -30,7 +30,8 @@
 //! Files with the commanded tool target observed (`[env] observe_tool_target`, 3 more values
 //! at the end) read the same.
 
-use herd_record::{Expect, ReadMode, read_demo_file};
+mod common;
+use common::{dist, file_from_args};
 
 const THRESHOLD: f32 = 0.05;
 const LIFT: f32 = 0.02;
@@ -43,14 +44,6 @@ const HOLD: f32 = 0.03;
 const RELEASED: f32 = 0.056;
 /// A block's height: block 1 resting on block 0 has its centre this far above block 0's.
 const BLOCK: f32 = 0.05;
-
-fn dist(a: &[f32], b: &[f32]) -> f32 {
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y).powi(2))
-        .sum::<f32>()
-        .sqrt()
-}
 
 /// The median of `v` in metres, or `-` for none.
 fn metres(v: Vec<f32>) -> String {
@@ -66,17 +59,7 @@ fn median(mut v: Vec<f32>) -> Option<f32> {
 }
 
 fn main() {
-    let Some(path) = std::env::args().nth(1) else {
-        eprintln!("usage: stack_phases <file.mcap>");
-        std::process::exit(2);
-    };
-    let file = match read_demo_file(path.as_ref(), &Expect::default(), ReadMode::Strict) {
-        Ok(file) => file,
-        Err(e) => {
-            eprintln!("{e}");
-            std::process::exit(1);
-        }
-    };
+    let (path, file) = file_from_args("stack_phases <file.mcap>");
     let m = &file.meta;
     if m.task != "stack" || m.goal_dim != 6 || ![40, 43].contains(&m.observation_dim) {
         eprintln!(

@@ -8,17 +8,31 @@ use herd_runner::config::{DemoSettings, EnvConfig};
 use herd_runner::demos::Demos;
 use herd_sim::{ArmEnv, ArmEnvConfig, Task};
 
-#[test]
-fn mcap_to_demo_buffer_to_mcap_is_byte_identical() {
-    let arm = ArmEnvConfig::for_task(Task::PickPlace);
+/// `n` clean demos of `arm` from `seed` without scenes, generated on `threads`, written to `path`.
+fn demo_file(arm: &ArmEnvConfig, n: usize, seed: u64, threads: usize, path: &std::path::Path) {
     let options = DemoOptions {
         record_scene: false,
         ..Default::default()
     };
-    let generated = generate(&arm, 4, 3, &options, 2, None).unwrap();
+    let generated = generate(arm, n, seed, &options, threads, None).unwrap();
+    write_demo_file(path, arm, seed, &options, &generated).unwrap();
+}
+
+/// Writes `file`'s episodes to `path` under `meta` (a file as another writer would have made it).
+fn rewrite(file: &herd_record::DemoFile, meta: &herd_record::DemoMeta, path: &std::path::Path) {
+    let mut writer = DemoWriter::create(path, meta).unwrap();
+    for (episode, seed) in file.episodes.iter().zip(&file.seeds) {
+        writer.write_episode(episode, *seed, None).unwrap();
+    }
+    writer.finish().unwrap();
+}
+
+#[test]
+fn mcap_to_demo_buffer_to_mcap_is_byte_identical() {
+    let arm = ArmEnvConfig::for_task(Task::PickPlace);
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("pick.mcap");
-    write_demo_file(&path, &arm, 3, &options, &generated).unwrap();
+    demo_file(&arm, 4, 3, 2, &path);
 
     let spec = ArmEnv::new(arm.clone()).unwrap().spec().clone();
     let env = EnvConfig::Arm(arm);
@@ -44,14 +58,9 @@ fn mcap_to_demo_buffer_to_mcap_is_byte_identical() {
 #[test]
 fn demos_recorded_with_another_robot_are_refused_naming_both_hashes() {
     let arm = ArmEnvConfig::for_task(Task::Reach);
-    let options = DemoOptions {
-        record_scene: false,
-        ..Default::default()
-    };
-    let generated = generate(&arm, 2, 5, &options, 1, None).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("reach.mcap");
-    write_demo_file(&path, &arm, 5, &options, &generated).unwrap();
+    demo_file(&arm, 2, 5, 1, &path);
     let recorded = herd_record::sha256_hex(herd_sim::PANDA_URDF.as_bytes());
     let spec = ArmEnv::new(arm.clone()).unwrap().spec().clone();
     let settings: DemoSettings = toml::from_str(&format!("file = {path:?}")).unwrap();
@@ -95,14 +104,9 @@ fn reset_states_come_from_the_reset_window() {
     use herd_runner::rollout::Start;
     use rand::SeedableRng;
     let arm = ArmEnvConfig::for_task(Task::PickPlace);
-    let options = DemoOptions {
-        record_scene: false,
-        ..Default::default()
-    };
-    let generated = generate(&arm, 3, 11, &options, 1, None).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("pick.mcap");
-    write_demo_file(&path, &arm, 11, &options, &generated).unwrap();
+    demo_file(&arm, 3, 11, 1, &path);
     let spec = ArmEnv::new(arm.clone()).unwrap().spec().clone();
     let settings: DemoSettings = toml::from_str(&format!("file = {path:?}")).unwrap();
     assert_eq!(settings.reset_window, [0.0, 1.0]);
@@ -149,14 +153,9 @@ fn reset_states_come_from_the_reset_window() {
 fn demos_recorded_with_other_env_settings_are_refused_naming_the_setting() {
     let mut arm = ArmEnvConfig::for_task(Task::Reach);
     arm.control.joint_speed_scale = 3.0;
-    let options = DemoOptions {
-        record_scene: false,
-        ..Default::default()
-    };
-    let generated = generate(&arm, 2, 5, &options, 1, None).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("fast_reach.mcap");
-    write_demo_file(&path, &arm, 5, &options, &generated).unwrap();
+    demo_file(&arm, 2, 5, 1, &path);
     let settings: DemoSettings = toml::from_str(&format!("file = {path:?}")).unwrap();
     let spec = ArmEnv::new(arm.clone()).unwrap().spec().clone();
 
@@ -180,11 +179,7 @@ fn demos_recorded_with_other_env_settings_are_refused_naming_the_setting() {
     let mut file = read_demo_file(&path, &Expect::default(), ReadMode::Strict).unwrap();
     file.meta.env_config.clear();
     let old = dir.path().join("old.mcap");
-    let mut writer = DemoWriter::create(&old, &file.meta).unwrap();
-    for (episode, seed) in file.episodes.iter().zip(&file.seeds) {
-        writer.write_episode(episode, *seed, None).unwrap();
-    }
-    writer.finish().unwrap();
+    rewrite(&file, &file.meta, &old);
     let settings: DemoSettings = toml::from_str(&format!("file = {old:?}")).unwrap();
     Demos::load(&settings, &EnvConfig::Arm(default), &spec).unwrap();
 }
@@ -192,14 +187,9 @@ fn demos_recorded_with_other_env_settings_are_refused_naming_the_setting() {
 #[test]
 fn demos_of_another_demonstrator_revision_are_refused_when_the_config_names_the_generator() {
     let arm = ArmEnvConfig::for_task(Task::Reach);
-    let options = DemoOptions {
-        record_scene: false,
-        ..Default::default()
-    };
-    let generated = generate(&arm, 2, 5, &options, 1, None).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("reach.mcap");
-    write_demo_file(&path, &arm, 5, &options, &generated).unwrap();
+    demo_file(&arm, 2, 5, 1, &path);
     let file = read_demo_file(&path, &Expect::default(), ReadMode::Strict).unwrap();
     let ours = herd_demos::demonstrator_revision(Task::Reach).to_string();
     assert_eq!(file.meta.generator.get("revision"), Some(&ours));
@@ -226,11 +216,7 @@ fn demos_of_another_demonstrator_revision_are_refused_when_the_config_names_the_
             None => meta.generator.remove("revision"),
         };
         let other = dir.path().join(format!("{name}.mcap"));
-        let mut writer = DemoWriter::create(&other, &meta).unwrap();
-        for (episode, seed) in file.episodes.iter().zip(&file.seeds) {
-            writer.write_episode(episode, *seed, None).unwrap();
-        }
-        writer.finish().unwrap();
+        rewrite(&file, &meta, &other);
         let err = load(&other, true).expect("another revision is refused");
         assert!(err.contains(&format!("{name}.mcap")), "{err}");
         assert!(err.contains("generator.revision"), "{err}");
@@ -243,11 +229,7 @@ fn demos_of_another_demonstrator_revision_are_refused_when_the_config_names_the_
     let mut meta = file.meta.clone();
     meta.generator.clear();
     let foreign = dir.path().join("foreign.mcap");
-    let mut writer = DemoWriter::create(&foreign, &meta).unwrap();
-    for (episode, seed) in file.episodes.iter().zip(&file.seeds) {
-        writer.write_episode(episode, *seed, None).unwrap();
-    }
-    writer.finish().unwrap();
+    rewrite(&file, &meta, &foreign);
     assert_eq!(
         load(&foreign, true),
         None,
