@@ -15,7 +15,9 @@
 //! fell or was pushed), or alone after the hand let go: within 5 steps of the release (it fell
 //! off), else with the hand within 7 cm (knocked off by the hand) or else the next block within
 //! 7 cm (by the next block); and how many of those end on the table (within 1 cm of their start
-//! height).
+//! height). For the blocks above the first it gives where the block sat on the block beneath
+//! when the hand let go of it at its goal (median horizontal offset from its centre and height
+//! above its top), for those that stayed and those that fell within 5 steps.
 
 mod common;
 use common::{dist, file_from_args};
@@ -30,6 +32,17 @@ const ON_TABLE: f32 = 0.01;
 const SOON: usize = 5;
 /// The hand or the next block this close to a block as it leaves its goal: knocked off.
 const NEAR: f32 = 0.07;
+/// A block's height.
+const BLOCK: f32 = 0.05;
+
+/// The median of `v` in centimetres, or `-` for none.
+fn cm(mut v: Vec<f32>) -> String {
+    if v.is_empty() {
+        return "-".into();
+    }
+    v.sort_by(f32::total_cmp);
+    format!("{:.1} cm", 100.0 * v[v.len() / 2])
+}
 
 #[derive(Default)]
 struct Counts {
@@ -47,6 +60,13 @@ struct Counts {
     alone_hand: usize,
     alone_next: usize,
     lost_on_table: usize,
+    /// Where the block sat on the block beneath when the hand let go of it at its goal
+    /// (horizontal offset, height above the top of the block beneath): it stayed to the end,
+    /// it fell within `SOON` steps.
+    offset_stayed: Vec<f32>,
+    offset_fell: Vec<f32>,
+    height_stayed: Vec<f32>,
+    height_fell: Vec<f32>,
 }
 
 fn main() {
@@ -77,12 +97,26 @@ fn main() {
                 continue;
             };
             c.reached += 1;
-            c.let_go += (0..=t_end).any(|s| {
+            let opened = |s: usize| {
                 let o = episode.observation(s);
-                at_goal(s, k) && o[fingers] + o[fingers + 1] > RELEASED
-            }) as usize;
+                o[fingers] + o[fingers + 1] > RELEASED
+            };
+            let let_go = (0..=t_end).find(|&s| at_goal(s, k) && opened(s));
+            c.let_go += let_go.is_some() as usize;
+            // Where it sat on the block beneath when let go there.
+            let seat = let_go.filter(|_| k > 0).map(|s| {
+                let (b, under) = (block(s, k), block(s, k - 1));
+                (
+                    (b[0] - under[0]).hypot(b[1] - under[1]),
+                    b[2] - under[2] - BLOCK,
+                )
+            });
             if last == t_end {
                 c.at_end += 1;
+                if let Some((offset, height)) = seat {
+                    c.offset_stayed.push(offset);
+                    c.height_stayed.push(height);
+                }
                 continue;
             }
             let o = episode.observation(last + 1);
@@ -101,6 +135,10 @@ fn main() {
                 let here = block(last + 1, k);
                 if released.is_some_and(|r| last + 1 - r <= SOON) {
                     c.alone_soon += 1;
+                    if let Some((offset, height)) = seat {
+                        c.offset_fell.push(offset);
+                        c.height_fell.push(height);
+                    }
                 } else if dist(&o[0..3], &here) < NEAR {
                     c.alone_hand += 1;
                 } else if k + 1 < n && dist(&block(last + 1, k + 1), &here) < NEAR {
@@ -132,5 +170,17 @@ fn main() {
             c.alone_next,
             c.lost_on_table
         );
+        if k > 0 {
+            println!(
+                "block {k} let go at its goal, on the block beneath: offset {} and {} above its \
+                 top where it stayed ({}), {} and {} where it fell within {SOON} steps ({})",
+                cm(c.offset_stayed.clone()),
+                cm(c.height_stayed.clone()),
+                c.offset_stayed.len(),
+                cm(c.offset_fell.clone()),
+                cm(c.height_fell.clone()),
+                c.offset_fell.len()
+            );
+        }
     }
 }
