@@ -176,7 +176,9 @@ pub fn check_generator(
                 (None, _) => "no `generator.revision` (made before herd recorded the \
                               demonstrator's revision, so by an earlier script)"
                     .to_string(),
-                (Some(v), None) => format!("`generator.revision` = {v:?}, which is not a number"),
+                (Some(v), None) => {
+                    format!("`generator.revision` = {v:?}, which is not a revision number")
+                }
                 (Some(v), Some(_)) => format!("`generator.revision` = {v}"),
             };
             return Err(RunError::Config {
