@@ -155,9 +155,10 @@ pub fn check_env_config(
 /// herd-demos' `DemoOptions::metadata` writes them; a key the file lacks counts as its
 /// default, as in files from before that setting) differ from the config's
 /// `[demos.generator]`, naming the first that differs; and a file made by herd's scripted
-/// demonstrator (`generator.demonstrator = scripted`) at another revision than this build's (`generator.revision`, absent in files made before
-/// revisions were recorded: 0; herd-demos' `demonstrator_revision`), which holds other
-/// demonstrations than this build makes with the same settings.
+/// demonstrator (`generator.demonstrator = scripted`) at another revision than this build's
+/// (`generator.revision`, absent in files made before revisions were recorded: 0; herd-demos'
+/// `demonstrator_revision`), which holds other demonstrations than this build makes with the
+/// same settings.
 pub fn check_generator(
     path: &Path,
     meta: &herd_record::DemoMeta,
