@@ -9,8 +9,9 @@ use crate::{DemoError, DemoOptions, Generated};
 
 /// The metadata of a demo file generated from `config` with `seed` and `options`: task, robot
 /// file and its SHA-256, action mode, seed, dimensions, step duration, and the generator
-/// settings (`generator.demonstrator`, `generator.revision` ([`crate::demonstrator_revision`]), the [`DemoOptions`], `generator.n_blocks` for Stack,
-/// and the run's `attempted` / `success_rate`).
+/// settings (`generator.demonstrator`, `generator.revision` from
+/// [`crate::demonstrator_revision`], the [`DemoOptions`], `generator.n_blocks` for Stack, and
+/// the run's `attempted` / `success_rate`).
 pub fn demo_meta(
     config: &ArmEnvConfig,
     seed: u64,
