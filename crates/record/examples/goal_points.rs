@@ -3,7 +3,6 @@
 //! step: `cargo run --release -p herd-record --example goal_points -- <file.mcap> [threshold]`
 //! (threshold in metres, default 0.05 as the arm tasks).
 
-#[allow(dead_code)] // goal_points measures distances per point itself
 mod common;
 use common::file_from_args;
 

@@ -12,7 +12,7 @@
 //! and how many never moved the puck (less than 2 cm from its start at the end).
 
 mod common;
-use common::{dist, file_from_args};
+use common::{dist, file_from_args, median_cm};
 
 const THRESHOLD: f32 = 0.05;
 const MOVED: f32 = 0.02;
@@ -30,14 +30,6 @@ struct Band {
     long: Vec<f32>,
     beside: usize,
     unmoved: usize,
-}
-
-fn median_cm(mut v: Vec<f32>) -> String {
-    if v.is_empty() {
-        return "-".into();
-    }
-    v.sort_by(f32::total_cmp);
-    format!("{:.1} cm", 100.0 * v[v.len() / 2])
 }
 
 fn main() {

@@ -20,7 +20,7 @@
 //! above its top), for those that stayed and those that fell within 5 steps.
 
 mod common;
-use common::{dist, file_from_args};
+use common::{dist, file_from_args, median_cm};
 
 const THRESHOLD: f32 = 0.05;
 const LIFT: f32 = 0.02;
@@ -34,15 +34,6 @@ const SOON: usize = 5;
 const NEAR: f32 = 0.07;
 /// A block's height.
 const BLOCK: f32 = 0.05;
-
-/// The median of `v` in centimetres, or `-` for none.
-fn cm(mut v: Vec<f32>) -> String {
-    if v.is_empty() {
-        return "-".into();
-    }
-    v.sort_by(f32::total_cmp);
-    format!("{:.1} cm", 100.0 * v[v.len() / 2])
-}
 
 #[derive(Default)]
 struct Counts {
@@ -174,11 +165,11 @@ fn main() {
             println!(
                 "block {k} let go at its goal, on the block beneath: offset {} and {} above its \
                  top where it stayed ({}), {} and {} where it fell within {SOON} steps ({})",
-                cm(c.offset_stayed.clone()),
-                cm(c.height_stayed.clone()),
+                median_cm(c.offset_stayed.clone()),
+                median_cm(c.height_stayed.clone()),
                 c.offset_stayed.len(),
-                cm(c.offset_fell.clone()),
-                cm(c.height_fell.clone()),
+                median_cm(c.offset_fell.clone()),
+                median_cm(c.height_fell.clone()),
                 c.offset_fell.len()
             );
         }

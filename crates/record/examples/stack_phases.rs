@@ -31,7 +31,7 @@
 //! at the end) read the same.
 
 mod common;
-use common::{dist, file_from_args};
+use common::{dist, file_from_args, median};
 
 const THRESHOLD: f32 = 0.05;
 const LIFT: f32 = 0.02;
@@ -48,14 +48,6 @@ const BLOCK: f32 = 0.05;
 /// The median of `v` in metres, or `-` for none.
 fn metres(v: Vec<f32>) -> String {
     median(v).map_or("-".into(), |v| format!("{v:.3} m"))
-}
-
-fn median(mut v: Vec<f32>) -> Option<f32> {
-    if v.is_empty() {
-        return None;
-    }
-    v.sort_by(f32::total_cmp);
-    Some(v[v.len() / 2])
 }
 
 fn main() {

@@ -1,5 +1,8 @@
 //! What the examples that read a demo or recording file share.
 
+// Each example uses a part of it.
+#![allow(dead_code)]
+
 use herd_record::{DemoFile, Expect, ReadMode, read_demo_file};
 
 /// The file named by the first command-line argument, read strictly; prints `usage` and exits
@@ -26,4 +29,18 @@ pub fn dist(a: &[f32], b: &[f32]) -> f32 {
         .map(|(x, y)| (x - y).powi(2))
         .sum::<f32>()
         .sqrt()
+}
+
+/// The median of `v` (the upper one of an even count), `None` for none.
+pub fn median(mut v: Vec<f32>) -> Option<f32> {
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f32::total_cmp);
+    Some(v[v.len() / 2])
+}
+
+/// The median of `v` (metres) in centimetres, or `-` for none.
+pub fn median_cm(v: Vec<f32>) -> String {
+    median(v).map_or("-".into(), |m| format!("{:.1} cm", 100.0 * m))
 }
