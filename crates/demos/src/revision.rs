@@ -11,8 +11,8 @@
 //! to raise it fails the tests.
 //!
 //! Revision log (docs/demo-format.md keeps the same list):
-//! * 0 — a file without `generator.revision`: made before revisions were recorded (before
-//!   25 December 2026), by some earlier script.
+//! * 0 — a file without `generator.revision`: made before revisions were recorded (the field
+//!   was added on 24 December 2026), by some earlier script.
 //! * 1, every task — the script of 24 December 2026: one controller for every task
 //!   (docs/arm.md), Slide's closed-loop push, Stack's empty hand crossing a tower above its
 //!   top and each block above the first set on the block beneath as it stands.
