@@ -12,9 +12,8 @@
 //! and how many never moved the puck (less than 2 cm from its start at the end).
 
 mod common;
-use common::{dist, file_from_args, median_cm};
+use common::{THRESHOLD, dist, file_from_args, median_cm};
 
-const THRESHOLD: f32 = 0.05;
 const MOVED: f32 = 0.02;
 const BANDS: [(f32, f32, &str); 3] = [
     (0.0, 0.5, "under 0.5 m"),

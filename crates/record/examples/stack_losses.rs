@@ -20,20 +20,13 @@
 //! above its top), for those that stayed and those that fell within 5 steps.
 
 mod common;
-use common::{dist, file_from_args, median_cm};
+use common::{BLOCK, HOLD, LIFT, RELEASED, THRESHOLD, dist, file_from_args, median_cm};
 
-const THRESHOLD: f32 = 0.05;
-const LIFT: f32 = 0.02;
-const HOLD: f32 = 0.03;
-/// Finger opening (sum of both fingers) beyond a block's 5 cm width: released.
-const RELEASED: f32 = 0.056;
 const ON_TABLE: f32 = 0.01;
 /// A block that leaves its goal this few steps after the hand let go of it fell off.
 const SOON: usize = 5;
 /// The hand or the next block this close to a block as it leaves its goal: knocked off.
 const NEAR: f32 = 0.07;
-/// A block's height.
-const BLOCK: f32 = 0.05;
 
 #[derive(Default)]
 struct Counts {
@@ -76,8 +69,8 @@ fn main() {
     for episode in &file.episodes {
         let t_end = episode.len();
         let goal = episode.desired_goal(t_end - 1);
-        let block = |s: usize, k: usize| episode.observation(s)[3 + 3 * k..6 + 3 * k].to_vec();
-        let at_goal = |s: usize, k: usize| dist(&block(s, k), &goal[3 * k..3 * k + 3]) < THRESHOLD;
+        let block = |s: usize, k: usize| &episode.observation(s)[3 + 3 * k..6 + 3 * k];
+        let at_goal = |s: usize, k: usize| dist(block(s, k), &goal[3 * k..3 * k + 3]) < THRESHOLD;
         for (k, c) in counts.iter_mut().enumerate() {
             let start_z = block(0, k)[2];
             if k == 0 || at_goal(t_end, k - 1) {
@@ -112,7 +105,7 @@ fn main() {
             }
             let o = episode.observation(last + 1);
             let opening = o[fingers] + o[fingers + 1];
-            if dist(&o[0..3], &block(last + 1, k)) < HOLD && opening < RELEASED {
+            if dist(&o[0..3], block(last + 1, k)) < HOLD && opening < RELEASED {
                 c.lost_in_hand += 1;
             } else if k > 0 && (last + 1..=(last + 3).min(t_end)).any(|s| !at_goal(s, k - 1)) {
                 c.lost_with_below += 1;
@@ -121,7 +114,7 @@ fn main() {
                 let released = (0..=last).rev().find(|&s| {
                     let o = episode.observation(s);
                     o[fingers] + o[fingers + 1] > RELEASED
-                        && dist(&o[0..3], &block(s, k)) < 2.0 * HOLD
+                        && dist(&o[0..3], block(s, k)) < 2.0 * HOLD
                 });
                 let here = block(last + 1, k);
                 if released.is_some_and(|r| last + 1 - r <= SOON) {
@@ -130,9 +123,9 @@ fn main() {
                         c.offset_fell.push(offset);
                         c.height_fell.push(height);
                     }
-                } else if dist(&o[0..3], &here) < NEAR {
+                } else if dist(&o[0..3], here) < NEAR {
                     c.alone_hand += 1;
-                } else if k + 1 < n && dist(&block(last + 1, k + 1), &here) < NEAR {
+                } else if k + 1 < n && dist(block(last + 1, k + 1), here) < NEAR {
                     c.alone_next += 1;
                 }
             }

@@ -31,19 +31,12 @@
 //! at the end) read the same.
 
 mod common;
-use common::{dist, file_from_args, median};
+use common::{BLOCK, HOLD, LIFT, RELEASED, THRESHOLD, dist, file_from_args, median};
 
-const THRESHOLD: f32 = 0.05;
-const LIFT: f32 = 0.02;
 const LOW: f32 = 0.03;
 const GRASP_NEAR: f32 = 0.06;
 const EMPTY: f32 = 0.01;
 const HIGH: f32 = 0.05;
-const HOLD: f32 = 0.03;
-/// Finger opening (sum of both fingers) beyond a block's 5 cm width: released.
-const RELEASED: f32 = 0.056;
-/// A block's height: block 1 resting on block 0 has its centre this far above block 0's.
-const BLOCK: f32 = 0.05;
 
 /// The median of `v` in metres, or `-` for none.
 fn metres(v: Vec<f32>) -> String {

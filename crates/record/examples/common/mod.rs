@@ -5,6 +5,17 @@
 
 use herd_record::{DemoFile, Expect, ReadMode, read_demo_file};
 
+/// The arm tasks' success threshold: a point within this distance of its goal is there (m).
+pub const THRESHOLD: f32 = 0.05;
+/// A block this far above its start height is lifted (m).
+pub const LIFT: f32 = 0.02;
+/// The gripper within this distance of a block holds it (when closed) (m).
+pub const HOLD: f32 = 0.03;
+/// Finger opening (sum of both fingers) beyond a block's 5 cm width: released (m).
+pub const RELEASED: f32 = 0.056;
+/// A block's height: a block resting on another has its centre this far above the other's (m).
+pub const BLOCK: f32 = 0.05;
+
 /// The file named by the first command-line argument, read strictly; prints `usage` and exits
 /// with 2 without one, prints the reader's error (it names the file) and exits with 1 when it
 /// cannot be read. Returns the path as given and the file.
