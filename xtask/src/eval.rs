@@ -29,9 +29,10 @@ pub struct EvalArgs {
     seed: u64,
     /// Also write the episodes to this MCAP file (with the arm's scene channel for
     /// Foxglove; `cargo xtask inspect` reads it).
-    /// An existing file is replaced only with `--overwrite`, and never when it is the
-    /// checkpoint being scored.
-    #[arg(long, conflicts_with = "scripted")]
+    /// With `--scripted`, the demonstrator's episodes (the same as `gen-demos --seed` of
+    /// the same seed makes). An existing file is replaced only with `--overwrite`, and never
+    /// when it is the checkpoint being scored.
+    #[arg(long)]
     record: Option<PathBuf>,
     /// Replace the `--record` file if it exists.
     #[arg(long, requires = "record")]
@@ -56,11 +57,18 @@ pub fn run(args: EvalArgs) -> Result<()> {
         "--episodes {}: must be in 1..={MAX_EPISODES} (a success rate over no episode is no data)",
         args.episodes
     );
-    if let (Some(record), Some(checkpoint)) = (&args.record, &args.checkpoint) {
-        crate::output::check_target(record, "--record", args.overwrite, &[checkpoint])?;
+    if let Some(record) = &args.record {
+        let inputs: Vec<&Path> = args.checkpoint.iter().map(PathBuf::as_path).collect();
+        crate::output::check_target(record, "--record", args.overwrite, &inputs)?;
     }
     match (&args.checkpoint, &args.scripted) {
-        (None, Some(task)) => scripted(task, args.episodes, args.seed, args.json),
+        (None, Some(task)) => scripted(
+            task,
+            args.episodes,
+            args.seed,
+            args.record.as_deref(),
+            args.json,
+        ),
         (Some(checkpoint), _) => {
             let options = herd_runner::eval::EvalOptions {
                 record: args.record,
@@ -73,10 +81,40 @@ pub fn run(args: EvalArgs) -> Result<()> {
     }
 }
 
-fn scripted(task: &str, episodes: usize, seed: u64, json: bool) -> Result<()> {
+fn scripted(
+    task: &str,
+    episodes: usize,
+    seed: u64,
+    record: Option<&Path>,
+    json: bool,
+) -> Result<()> {
     let config = herd_sim::ArmEnvConfig::for_task(herd_demos::parse_task(task)?);
     let generated = herd_demos::generate(&config, episodes, seed, &Default::default(), 2, None)?;
     let r = &generated.report;
+    if let Some(path) = record {
+        let env = herd_runner::config::EnvConfig::Arm(config.clone());
+        let spec = herd_core::Env::spec(&herd_sim::ArmEnv::new(config)?).clone();
+        let meta = herd_runner::record::recording_meta(
+            &env,
+            &spec,
+            herd_record::EpisodeKind::Recording,
+            seed,
+        )?;
+        herd_runner::record::write_episodes(
+            path,
+            &env,
+            &meta,
+            &generated.episodes,
+            &generated.seeds,
+        )?;
+        if !json {
+            crate::output::print(format_args!(
+                "recorded {} episodes to {}",
+                generated.episodes.len(),
+                path.display()
+            ))?;
+        }
+    }
     if json {
         let line = serde_json::json!({
             "policy": "scripted",

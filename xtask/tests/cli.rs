@@ -273,6 +273,78 @@ fn eval_never_records_over_its_checkpoint_and_refuses_existing_files_and_zero_ep
     }
 }
 
+#[test]
+fn eval_scripted_records_the_episodes_gen_demos_makes_with_the_same_seed() {
+    let dir = tempfile::tempdir().unwrap();
+    let recording = dir.path().join("scripted.mcap");
+    let demos = dir.path().join("demos.mcap");
+    let rec = recording.to_str().unwrap();
+    let args = [
+        "eval",
+        "--scripted",
+        "push",
+        "--episodes",
+        "3",
+        "--seed",
+        "7",
+        "--record",
+        rec,
+    ];
+    let output = xtask(&args);
+    assert!(output.status.success(), "{}", stderr(&output));
+    assert!(
+        String::from_utf8_lossy(&output.stdout).contains("recorded 3 episodes"),
+        "{}",
+        String::from_utf8_lossy(&output.stdout)
+    );
+    let output = xtask(&[
+        "gen-demos",
+        "--task",
+        "push",
+        "--n",
+        "3",
+        "--seed",
+        "7",
+        "--out",
+        demos.to_str().unwrap(),
+    ]);
+    assert!(output.status.success(), "{}", stderr(&output));
+
+    let read = |path: &Path| {
+        herd_record::read_demo_file(
+            path,
+            &herd_record::Expect::default(),
+            herd_record::ReadMode::Strict,
+        )
+        .unwrap()
+    };
+    let (recorded, generated) = (read(&recording), read(&demos));
+    assert_eq!(recorded.meta.kind, herd_record::EpisodeKind::Recording);
+    assert_eq!(recorded.meta.seed, Some(7));
+    assert_eq!(recorded.episodes.len(), 3);
+    for (r, g) in recorded.episodes.iter().zip(&generated.episodes) {
+        assert_eq!(r.observations, g.observations);
+        assert_eq!(r.actions, g.actions);
+        assert_eq!(r.desired_goals, g.desired_goals);
+    }
+
+    // The recording is not replaced without --overwrite, and is with it.
+    let before = std::fs::read(&recording).unwrap();
+    let again = xtask(&args);
+    assert!(!again.status.success());
+    assert!(
+        stderr(&again).contains("pass --overwrite"),
+        "{}",
+        stderr(&again)
+    );
+    assert_eq!(std::fs::read(&recording).unwrap(), before);
+    let mut forced = args.to_vec();
+    forced.push("--overwrite");
+    let output = xtask(&forced);
+    assert!(output.status.success(), "{}", stderr(&output));
+    assert_eq!(read(&recording).episodes, recorded.episodes);
+}
+
 #[cfg(unix)]
 #[test]
 fn inspect_into_a_closed_or_full_stdout_does_not_panic() {
