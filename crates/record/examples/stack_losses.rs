@@ -17,7 +17,9 @@
 //! 7 cm (by the next block); and how many of those end on the table (within 1 cm of their start
 //! height). For the blocks above the first it gives where the block sat on the block beneath
 //! when the hand let go of it at its goal (median horizontal offset from its centre and height
-//! above its top), for those that stayed and those that fell within 5 steps.
+//! above its top), for those that stayed and those that fell within 5 steps, and at that
+//! release how far the block beneath and the block itself were from their goals
+//! (horizontally).
 
 mod common;
 use common::{BLOCK, HOLD, LIFT, RELEASED, THRESHOLD, dist, file_from_args, median_cm};
@@ -51,6 +53,13 @@ struct Counts {
     offset_fell: Vec<f32>,
     height_stayed: Vec<f32>,
     height_fell: Vec<f32>,
+    /// At that release, the horizontal distance of the block beneath from its own goal and
+    /// of this block from its goal: whether an off-centre release follows the goal or misses
+    /// both.
+    below_off_goal_stayed: Vec<f32>,
+    below_off_goal_fell: Vec<f32>,
+    off_goal_stayed: Vec<f32>,
+    off_goal_fell: Vec<f32>,
 }
 
 fn main() {
@@ -88,18 +97,23 @@ fn main() {
             let let_go = (0..=t_end).find(|&s| at_goal(s, k) && opened(s));
             c.let_go += let_go.is_some() as usize;
             // Where it sat on the block beneath when let go there.
+            let flat = |a: &[f32], b: &[f32]| (a[0] - b[0]).hypot(a[1] - b[1]);
             let seat = let_go.filter(|_| k > 0).map(|s| {
                 let (b, under) = (block(s, k), block(s, k - 1));
                 (
-                    (b[0] - under[0]).hypot(b[1] - under[1]),
+                    flat(b, under),
                     b[2] - under[2] - BLOCK,
+                    flat(under, &goal[3 * (k - 1)..3 * k]),
+                    flat(b, &goal[3 * k..3 * k + 3]),
                 )
             });
             if last == t_end {
                 c.at_end += 1;
-                if let Some((offset, height)) = seat {
+                if let Some((offset, height, below_off, off)) = seat {
                     c.offset_stayed.push(offset);
                     c.height_stayed.push(height);
+                    c.below_off_goal_stayed.push(below_off);
+                    c.off_goal_stayed.push(off);
                 }
                 continue;
             }
@@ -119,9 +133,11 @@ fn main() {
                 let here = block(last + 1, k);
                 if released.is_some_and(|r| last + 1 - r <= SOON) {
                     c.alone_soon += 1;
-                    if let Some((offset, height)) = seat {
+                    if let Some((offset, height, below_off, off)) = seat {
                         c.offset_fell.push(offset);
                         c.height_fell.push(height);
+                        c.below_off_goal_fell.push(below_off);
+                        c.off_goal_fell.push(off);
                     }
                 } else if dist(&o[0..3], here) < NEAR {
                     c.alone_hand += 1;
@@ -164,6 +180,14 @@ fn main() {
                 median_cm(c.offset_fell.clone()),
                 median_cm(c.height_fell.clone()),
                 c.offset_fell.len()
+            );
+            println!(
+                "block {k} at that release, horizontally: the block beneath {} off its own goal \
+                 and block {k} {} off its goal where it stayed, {} and {} where it fell",
+                median_cm(c.below_off_goal_stayed.clone()),
+                median_cm(c.off_goal_stayed.clone()),
+                median_cm(c.below_off_goal_fell.clone()),
+                median_cm(c.off_goal_fell.clone()),
             );
         }
     }
