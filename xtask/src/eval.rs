@@ -89,24 +89,22 @@ fn scripted(
     json: bool,
 ) -> Result<()> {
     let config = herd_sim::ArmEnvConfig::for_task(herd_demos::parse_task(task)?);
-    let generated = herd_demos::generate(&config, episodes, seed, &Default::default(), 2, None)?;
+    // The scenes only for a recording; they do not change the episodes.
+    let options = herd_demos::DemoOptions {
+        record_scene: record.is_some(),
+        ..Default::default()
+    };
+    let generated = herd_demos::generate(&config, episodes, seed, &options, 2, None)?;
     let r = &generated.report;
     if let Some(path) = record {
-        let env = herd_runner::config::EnvConfig::Arm(config.clone());
-        let spec = herd_core::Env::spec(&herd_sim::ArmEnv::new(config)?).clone();
-        let meta = herd_runner::record::recording_meta(
-            &env,
-            &spec,
-            herd_record::EpisodeKind::Recording,
-            seed,
-        )?;
-        herd_runner::record::write_episodes(
-            path,
-            &env,
-            &meta,
-            &generated.episodes,
-            &generated.seeds,
-        )?;
+        // The demo file's metadata (demonstrator, revision, settings) under the kind of an
+        // evaluation's recording.
+        let mut meta = herd_demos::demo_meta(&config, seed, &options, &generated)?;
+        meta.kind = herd_record::EpisodeKind::Recording;
+        if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+            std::fs::create_dir_all(parent)?;
+        }
+        herd_demos::write_generated(path, &meta, &generated)?;
         if !json {
             crate::output::print(format_args!(
                 "recorded {} episodes to {}",

@@ -321,6 +321,19 @@ fn eval_scripted_records_the_episodes_gen_demos_makes_with_the_same_seed() {
     let (recorded, generated) = (read(&recording), read(&demos));
     assert_eq!(recorded.meta.kind, herd_record::EpisodeKind::Recording);
     assert_eq!(recorded.meta.seed, Some(7));
+    assert_eq!(
+        recorded
+            .meta
+            .generator
+            .get("demonstrator")
+            .map(String::as_str),
+        Some("scripted")
+    );
+    assert!(
+        inspect(rec).contains("scene         yes"),
+        "{}",
+        inspect(rec)
+    );
     assert_eq!(recorded.episodes.len(), 3);
     for (r, g) in recorded.episodes.iter().zip(&generated.episodes) {
         assert_eq!(r.observations, g.observations);

@@ -83,8 +83,21 @@ pub fn write_demo_file(
     options: &DemoOptions,
     generated: &Generated,
 ) -> Result<WriteReport, DemoError> {
-    let meta = demo_meta(config, seed, options, generated)?;
-    let mut writer = DemoWriter::create(path, &meta)?;
+    write_generated(
+        path,
+        &demo_meta(config, seed, options, generated)?,
+        generated,
+    )
+}
+
+/// Writes `generated` to the MCAP file `path` under `meta` (e.g. [`demo_meta`] with another
+/// [`EpisodeKind`]), with the scene channel when the episodes carry scenes.
+pub fn write_generated(
+    path: &Path,
+    meta: &DemoMeta,
+    generated: &Generated,
+) -> Result<WriteReport, DemoError> {
+    let mut writer = DemoWriter::create(path, meta)?;
     for (i, episode) in generated.episodes.iter().enumerate() {
         let scenes = generated.scenes.as_ref().map(|all| all[i].as_slice());
         writer.write_episode(episode, Some(generated.seeds[i]), scenes)?;

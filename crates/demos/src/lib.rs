@@ -122,7 +122,7 @@ pub use command::{
 };
 pub use demonstrator::{PoorKind, ScriptedDemonstrator};
 pub use error::DemoError;
-pub use file::{arm_meta, demo_meta, write_demo_file};
+pub use file::{arm_meta, demo_meta, write_demo_file, write_generated};
 pub use generate::{GenerateReport, Generated, episode_seed, generate, generate_with};
 pub use options::DemoOptions;
 pub use params::ScriptParams;
