@@ -53,6 +53,10 @@ pub struct GenDemosArgs {
     /// Keep only successful episodes.
     #[arg(long)]
     only_successful: bool,
+    /// Record the action the demonstrator meant before `--action-noise` as each step's action
+    /// (DART's labels) instead of the executed one; needs `--action-noise`.
+    #[arg(long)]
+    record_intended: bool,
     /// Episode length of `--task driving` (the env's `max_steps`), 1..=100000, default 1000; with
     /// `--config` the config's `[env] max_steps` counts.
     #[arg(long)]
@@ -79,6 +83,7 @@ pub fn run(args: GenDemosArgs) -> Result<()> {
         grasp_jitter,
         poor_fraction,
         only_successful,
+        record_intended,
         driving_steps,
         n_blocks,
         json,
@@ -106,8 +111,10 @@ pub fn run(args: GenDemosArgs) -> Result<()> {
         grasp_jitter,
         poor_fraction,
         only_successful,
+        record_intended,
         ..Default::default()
     };
+
     if let Some(parent) = out.parent() {
         std::fs::create_dir_all(parent)?;
     }

@@ -52,6 +52,8 @@ pub struct ScriptedDemonstrator {
     carried: usize,
     /// An early release has happened: the fingers stay open.
     released: bool,
+    /// The last action before [`DemoOptions::action_noise`] was added.
+    intended: [f32; 4],
 }
 
 impl ScriptedDemonstrator {
@@ -68,6 +70,7 @@ impl ScriptedDemonstrator {
             step: 0,
             carried: 0,
             released: false,
+            intended: [0.0; 4],
         };
         demonstrator.reset();
         demonstrator
@@ -91,6 +94,13 @@ impl ScriptedDemonstrator {
     /// The current phase of the script, for tracing (`Debug` text, not a stable format).
     pub fn phase(&self) -> String {
         format!("{:?}", self.script)
+    }
+
+    /// The first four values of the last action [`Policy::act`] wrote, before
+    /// [`DemoOptions::action_noise`] was added (the action itself without noise): the label
+    /// [`DemoOptions::record_intended`] records.
+    pub fn intended(&self) -> [f32; 4] {
+        self.intended
     }
 
     /// The poor-episode choice of the current episode, if it is one.
@@ -137,6 +147,7 @@ impl Policy for ScriptedDemonstrator {
     /// action slice is not 4 long: only the first values are written).
     fn act(&mut self, obs: &GoalObs, action: &mut [f32]) {
         action.iter_mut().for_each(|a| *a = 0.0);
+        self.intended = [0.0; 4];
         let Some(view) = ObsView::new(&obs.observation, self.params.task.has_objects()) else {
             return;
         };
@@ -165,6 +176,9 @@ impl Policy for ScriptedDemonstrator {
                 action[3] = OPEN;
             }
             _ => {}
+        }
+        for (i, a) in self.intended.iter_mut().zip(action.iter()) {
+            *i = *a;
         }
         if self.options.action_noise > 0.0 {
             let normal =

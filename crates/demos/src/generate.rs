@@ -98,12 +98,19 @@ fn run_episode(
         .record_scene
         .then(|| vec![scene_frame(&env.scene())]);
     let mut action = vec![0.0f32; env.spec().action.slice_len()];
+    let mut label = action.clone();
     let mut diverged = false;
     loop {
         demonstrator.act(&obs, &mut action);
         let step = env.try_step(&action)?;
+        label.copy_from_slice(&action);
+        if options.record_intended {
+            for (l, i) in label.iter_mut().zip(demonstrator.intended()) {
+                *l = i;
+            }
+        }
         episode
-            .push(&obs.desired_goal, &action, &step)
+            .push(&obs.desired_goal, &label, &step)
             .map_err(|source| DemoError::Episode {
                 episode: index,
                 source,

@@ -28,6 +28,13 @@ pub struct DemoOptions {
     pub only_successful: bool,
     /// Cap on attempts with `only_successful`, as a multiple of the episodes wanted. Default 10.
     pub max_attempts_factor: usize,
+    /// Record the action the demonstrator meant (before [`DemoOptions::action_noise`]) as each
+    /// step's action instead of the one the environment executed: the labels of DART (Laskey
+    /// et al. 2017), states visited under noise with the corrections the demonstrator meant.
+    /// The transitions then read as those of an environment that perturbs every action by the
+    /// noise; replaying a file's actions does not reproduce its states. Default false (the
+    /// executed action).
+    pub record_intended: bool,
     /// Record the `foxglove.SceneUpdate` channel (one frame per state). Default true.
     pub record_scene: bool,
 }
@@ -41,6 +48,7 @@ impl Default for DemoOptions {
             poor_fraction: 0.0,
             only_successful: false,
             max_attempts_factor: 10,
+            record_intended: false,
             record_scene: true,
         }
     }
@@ -82,6 +90,13 @@ impl DemoOptions {
                 self.poor_fraction,
             ));
         }
+        if self.record_intended && self.action_noise <= 0.0 {
+            return Err(DemoError::Option {
+                field: "record_intended",
+                expected: "false unless action_noise > 0 (it records the action before the noise)",
+                found: "true".into(),
+            });
+        }
         if self.max_attempts_factor == 0 {
             return Err(DemoError::Option {
                 field: "max_attempts_factor",
@@ -99,6 +114,7 @@ impl DemoOptions {
             ("grasp_jitter".into(), self.grasp_jitter.to_string()),
             ("only_successful".into(), self.only_successful.to_string()),
             ("poor_fraction".into(), self.poor_fraction.to_string()),
+            ("record_intended".into(), self.record_intended.to_string()),
             ("waypoint_jitter".into(), self.waypoint_jitter.to_string()),
         ]
     }

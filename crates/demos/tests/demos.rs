@@ -394,3 +394,57 @@ fn grasp_jitter_holds_the_object_off_centre_and_still_places_it() {
     let err = generate(&config, 1, 0, &bad, 1, None).unwrap_err();
     assert!(err.to_string().contains("grasp_jitter"), "{err}");
 }
+
+#[test]
+fn record_intended_keeps_the_noisy_states_and_labels_them_with_the_clean_actions() {
+    // DART's labels: the same seed and noise visit the same states, and every recorded action
+    // is what the clean demonstrator does at that state (not the noisy one that was executed).
+    let config = config(Task::PickPlace);
+    let noisy = DemoOptions {
+        action_noise: 0.1,
+        ..no_scene()
+    };
+    let intended = DemoOptions {
+        record_intended: true,
+        ..noisy.clone()
+    };
+    let executed = generate(&config, 2, 4, &noisy, 1, None).unwrap();
+    let labelled = generate(&config, 2, 4, &intended, 1, None).unwrap();
+    for (e, l) in executed.episodes.iter().zip(&labelled.episodes) {
+        assert_eq!(e.observations, l.observations);
+        assert_eq!(e.rewards, l.rewards);
+        assert_ne!(e.actions, l.actions);
+        let mut clean = ScriptedDemonstrator::new(
+            ScriptParams::from_config(&config),
+            DemoOptions::default(),
+            0,
+        );
+        clean.reset();
+        let mut action = [0.0f32; 4];
+        for t in 0..l.len() {
+            let obs = herd_core::GoalObs {
+                observation: l.observation(t).to_vec(),
+                achieved_goal: l.achieved_goal(t).to_vec(),
+                desired_goal: l.desired_goal(t).to_vec(),
+            };
+            clean.act(&obs, &mut action);
+            assert_eq!(&action[..], l.action(t), "step {t}");
+        }
+    }
+    // Without noise there is nothing to label: refused, naming the field.
+    let bad = DemoOptions {
+        record_intended: true,
+        ..no_scene()
+    };
+    let err = generate(&config, 1, 0, &bad, 1, None).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            DemoError::Option {
+                field: "record_intended",
+                ..
+            }
+        ),
+        "{err}"
+    );
+}

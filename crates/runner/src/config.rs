@@ -111,6 +111,10 @@ pub struct DemoGenerator {
     /// Only successful episodes kept \[false\].
     #[serde(default)]
     pub only_successful: bool,
+    /// Each step records the action the demonstrator meant before `action_noise`, not the
+    /// executed one (DART's labels, docs/demo-format.md) \[false\].
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub record_intended: bool,
 }
 
 impl DemoGenerator {
@@ -123,6 +127,7 @@ impl DemoGenerator {
             grasp_jitter: self.grasp_jitter,
             poor_fraction: self.poor_fraction,
             only_successful: self.only_successful,
+            record_intended: self.record_intended,
             ..Default::default()
         }
     }
@@ -1262,6 +1267,7 @@ mod tests {
             ("waypoint_jitter", "nan"),
             ("action_noise", "inf"),
             ("poor_fraction", "1.5"),
+            ("record_intended", "true"),
         ] {
             let text = format!("{arm}{key} = {value}\n");
             let err = TrainConfig::from_toml(&text, Path::new("configs/g.toml"))
