@@ -167,6 +167,30 @@ fn gen_demos_takes_n_blocks_for_stack_only_and_within_its_range() {
 }
 
 #[test]
+fn gen_demos_record_intended_needs_action_noise_and_is_recorded_in_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("dart.mcap");
+    let path = out.to_str().unwrap();
+    let args = |extra: &[&'static str]| {
+        let mut args = vec!["gen-demos", "--task", "reach", "--n", "1", "--out", path];
+        args.extend_from_slice(extra);
+        args
+    };
+    let refused = xtask(&args(&["--record-intended"]));
+    assert!(!refused.status.success());
+    assert!(
+        stderr(&refused).contains("record_intended") && stderr(&refused).contains("action_noise"),
+        "{}",
+        stderr(&refused)
+    );
+    assert!(!out.exists(), "nothing written for refused arguments");
+    let made = xtask(&args(&["--record-intended", "--action-noise", "0.05"]));
+    assert!(made.status.success(), "{}", stderr(&made));
+    let text = inspect(path);
+    assert!(text.contains("record_intended = true"), "{text}");
+}
+
+#[test]
 fn gen_demos_with_a_config_makes_the_demos_in_its_environment() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("target.mcap");
