@@ -279,6 +279,55 @@ pub fn generate_with(
     })
 }
 
+/// The episodes the scripted demonstrator makes with `options` from each of `seeds` (an
+/// episode's own seed, as [`Generated::seeds`] and demo files record it), with the actions
+/// the environment *executed*, noise included, whatever [`DemoOptions::record_intended`] says:
+/// the same states as the episodes of a file made with these options and seeds. A file that
+/// records the intended actions cannot be replayed from its own actions; this gives what
+/// replays it (resets to its states). In parallel on `threads` threads (0 = 1); the same
+/// result for any thread count.
+pub fn executed_episodes(
+    config: &ArmEnvConfig,
+    options: &DemoOptions,
+    seeds: &[u64],
+    threads: usize,
+) -> Result<Vec<Episode>, DemoError> {
+    let options = DemoOptions {
+        record_intended: false,
+        record_scene: false,
+        ..options.clone()
+    };
+    options.validate()?;
+    if config.action_mode != ActionMode::Cartesian {
+        return Err(DemoError::ActionMode {
+            found: format!("{:?}", config.action_mode).to_lowercase(),
+        });
+    }
+    let params = ScriptParams::from_config(config);
+    drop(ArmEnv::new(config.clone())?);
+    let threads = threads.max(1);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|source| DemoError::ThreadPool { threads, source })?;
+    pool.install(|| {
+        seeds
+            .par_iter()
+            .enumerate()
+            .map_init(
+                || None,
+                |slot: &mut Option<ArmEnv>, (index, &seed)| {
+                    let env = match slot {
+                        Some(env) => env,
+                        None => slot.insert(ArmEnv::new(config.clone())?),
+                    };
+                    Ok(run_episode(env, &params, &options, index, seed)?.episode)
+                },
+            )
+            .collect()
+    })
+}
+
 fn ratio(a: usize, b: usize) -> f64 {
     if b == 0 { 0.0 } else { a as f64 / b as f64 }
 }

@@ -123,7 +123,9 @@ pub use command::{
 pub use demonstrator::{PoorKind, ScriptedDemonstrator};
 pub use error::DemoError;
 pub use file::{arm_meta, demo_meta, write_demo_file, write_generated};
-pub use generate::{GenerateReport, Generated, episode_seed, generate, generate_with};
+pub use generate::{
+    GenerateReport, Generated, episode_seed, executed_episodes, generate, generate_with,
+};
 pub use options::DemoOptions;
 pub use params::ScriptParams;
 pub use revision::{demonstrator_revision, recorded_revision};

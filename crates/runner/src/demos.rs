@@ -21,6 +21,12 @@ pub struct Demos {
     pub seeds: Vec<Option<u64>>,
     /// The same episodes in a replay buffer, for batches.
     pub buffer: ReplayBuffer,
+    /// The actions a reset replays from each episode's seed, where they are not the file's:
+    /// a file that records the demonstrator's intended actions (`generator.record_intended`)
+    /// holds states its own actions do not lead to, and these are the executed ones,
+    /// regenerated at load with the config's `[demos.generator]` and checked against the
+    /// file's states. `None`: a reset replays the file's actions.
+    pub reset_actions: Option<Vec<Vec<f32>>>,
 }
 
 /// The action-mode name a demo file must carry for this environment.
@@ -218,6 +224,59 @@ pub fn check_generator(
     Ok(())
 }
 
+/// The executed actions of the demos of `path`, a scripted file that records the intended
+/// ones (`generator.record_intended`): the demonstrator is run again from each episode's seed
+/// with the config's `[demos.generator]` (which `check_generator` has found equal to the
+/// file's), on two threads, and every regenerated episode must pass through the file's states
+/// bit for bit.
+fn executed_actions(
+    path: &Path,
+    settings: &DemoSettings,
+    env: &EnvConfig,
+    episodes: &[Episode],
+    seeds: &[Option<u64>],
+) -> Result<Vec<Vec<f32>>, RunError> {
+    let fail = |message: String| RunError::Config {
+        file: path.to_path_buf(),
+        message,
+    };
+    let (Some(generator), EnvConfig::Arm(_)) = (&settings.generator, env) else {
+        return Err(fail(
+            "the file records the demonstrator's intended actions (`generator.record_intended` \
+             = true), which do not lead to its states, so resets to them (`demos.reset_fraction` \
+             > 0) regenerate the executed ones: give the settings it was made with as \
+             [demos.generator]"
+                .into(),
+        ));
+    };
+    let Some(crate::record::DemoSource::Scripted(arm)) = crate::record::DemoSource::for_env(env)
+    else {
+        unreachable!("an arm environment has the scripted demonstrator");
+    };
+    let seeds: Vec<u64> = seeds
+        .iter()
+        .map(|s| s.expect("checked before: every episode has its seed"))
+        .collect();
+    eprintln!(
+        "{}: records intended actions; regenerating the executed actions of {} demos for the \
+         resets to demo states",
+        path.display(),
+        seeds.len()
+    );
+    let regenerated = herd_demos::executed_episodes(&arm, &generator.options(), &seeds, 2)?;
+    for (i, (file, made)) in episodes.iter().zip(&regenerated).enumerate() {
+        if file.observations != made.observations {
+            return Err(fail(format!(
+                "episode {i}: the demonstrator run again from its seed {} with \
+                 [demos.generator] does not pass through the file's states (another build's \
+                 simulation or settings), so resets to them are not available",
+                seeds[i]
+            )));
+        }
+    }
+    Ok(regenerated.into_iter().map(|e| e.actions).collect())
+}
+
 impl Demos {
     /// Loads `settings.file`, refusing a file made for another task, action mode, dimensions
     /// or robot before any training starts.
@@ -228,6 +287,7 @@ impl Demos {
     ) -> Result<Self, RunError> {
         let path: &Path = &settings.file;
         // herd-record's errors name the file already.
+        let mut intended = false;
         let (mut episodes, mut seeds) = if path.extension().is_some_and(|e| e == "npz") {
             let episodes = herd_record::import_npz(path)?;
             let n = episodes.len();
@@ -241,6 +301,11 @@ impl Demos {
             if let Some(generator) = &settings.generator {
                 check_generator(path, &file.meta, generator)?;
             }
+            intended = file
+                .meta
+                .generator
+                .get("record_intended")
+                .is_some_and(|v| v == "true");
             (file.episodes, file.seeds)
         };
         for (i, e) in episodes.iter().enumerate() {
@@ -286,6 +351,11 @@ impl Demos {
                 message: "demos.reset_fraction > 0 needs the generator seed of every episode (MCAP files from `cargo xtask gen-demos`)".into(),
             });
         }
+        let reset_actions = if intended && settings.reset_fraction > 0.0 {
+            Some(executed_actions(path, settings, env, &episodes, &seeds)?)
+        } else {
+            None
+        };
         for e in &mut episodes {
             e.is_demo = true;
         }
@@ -294,7 +364,17 @@ impl Demos {
             episodes,
             seeds,
             buffer,
+            reset_actions,
         })
+    }
+
+    /// The actions that lead from episode `i`'s seeded reset through its states: the file's,
+    /// or the executed ones of [`Demos::reset_actions`].
+    pub fn replay_actions(&self, i: usize) -> &[f32] {
+        match &self.reset_actions {
+            Some(all) => &all[i],
+            None => &self.episodes[i].actions,
+        }
     }
 
     /// A start for one training episode: a demo state with probability `fraction`, else fresh.
@@ -317,7 +397,7 @@ impl Demos {
         let t = rng.random_range(first..end);
         Start::Demo {
             seed: self.seeds[i].expect("checked at load"),
-            actions: e.actions[..t * e.action_dim].to_vec(),
+            actions: self.replay_actions(i)[..t * e.action_dim].to_vec(),
             goal: e.achieved_goal(e.len()).to_vec(),
         }
     }

@@ -174,13 +174,18 @@ pub fn probe_q_filter(
             let t = rng.random_range(0..e.len() - 1);
             let seed = demos.seeds[i].expect("Demos::load checks the seeds for resets");
             let goal = e.desired_goal(t).to_vec();
-            for steps in [t, t + 1] {
-                starts.push(Start::Demo {
-                    seed,
-                    actions: e.actions[..steps * act_dim].to_vec(),
-                    goal: goal.clone(),
-                });
-            }
+            // The state at t, and the one the demo's action at t leads to from it.
+            let to_t = &demos.replay_actions(i)[..t * act_dim];
+            starts.push(Start::Demo {
+                seed,
+                actions: to_t.to_vec(),
+                goal: goal.clone(),
+            });
+            starts.push(Start::Demo {
+                seed,
+                actions: [to_t, e.action(t)].concat(),
+                goal: goal.clone(),
+            });
             picks.push((i, t));
         }
         // What the filter would decide, for all the round's states at once (and a DQN

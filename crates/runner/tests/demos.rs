@@ -236,3 +236,77 @@ fn demos_of_another_demonstrator_revision_are_refused_when_the_config_names_the_
         "a file of another demonstrator loads"
     );
 }
+
+/// A file that records the demonstrator's intended actions (DART's labels) is not replayed
+/// from its own actions: its resets replay the executed ones, regenerated at load from each
+/// episode's seed with `[demos.generator]`, and reach the file's states bit for bit; the
+/// file's own actions would not. Without `[demos.generator]` such resets are refused, naming
+/// the file and the setting.
+#[test]
+fn resets_to_the_states_of_intended_action_demos_replay_the_executed_actions() {
+    use herd_runner::rollout::Start;
+    use rand::SeedableRng;
+    let arm = ArmEnvConfig::for_task(Task::PickPlace);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("dart.mcap");
+    let options = DemoOptions {
+        action_noise: 0.1,
+        record_intended: true,
+        record_scene: false,
+        ..Default::default()
+    };
+    let generated = generate(&arm, 2, 4, &options, 1, None).unwrap();
+    write_demo_file(&path, &arm, 4, &options, &generated).unwrap();
+    let spec = ArmEnv::new(arm.clone()).unwrap().spec().clone();
+    let env = EnvConfig::Arm(arm.clone());
+    let with = |generator: &str| -> DemoSettings {
+        toml::from_str(&format!(
+            "file = {path:?}\nreset_fraction = 0.5\n{generator}"
+        ))
+        .unwrap()
+    };
+    let settings = with("[generator]\naction_noise = 0.1\nrecord_intended = true\n");
+    let demos = Demos::load(&settings, &env, &spec).unwrap();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    let mut checked = 0;
+    while checked < 6 {
+        let Start::Demo { seed, actions, .. } = demos.draw_start(1.0, [0.2, 1.0], &mut rng) else {
+            continue;
+        };
+        let i = demos.seeds.iter().position(|s| *s == Some(seed)).unwrap();
+        let e = &demos.episodes[i];
+        let t = actions.len() / 4;
+        let replay = |actions: &[f32]| {
+            let mut env = ArmEnv::new(arm.clone()).unwrap();
+            let mut obs = env.reset(Some(seed));
+            for a in actions.chunks_exact(4) {
+                obs = env.step(a).obs;
+            }
+            obs.observation
+        };
+        assert_eq!(replay(&actions), e.observation(t), "episode {i}, step {t}");
+        assert_ne!(
+            replay(&e.actions[..t * 4]),
+            e.observation(t),
+            "episode {i}, step {t}"
+        );
+        checked += 1;
+    }
+    // The same file without the settings to regenerate it: refused for resets.
+    let Err(err) = Demos::load(&with(""), &env, &spec) else {
+        panic!("resets to intended-action demos without [demos.generator] were accepted");
+    };
+    let err = err.to_string();
+    assert!(
+        err.contains("dart.mcap") && err.contains("record_intended"),
+        "{err}"
+    );
+    // Without resets nothing is regenerated.
+    let no_resets: DemoSettings = toml::from_str(&format!("file = {path:?}")).unwrap();
+    assert!(
+        Demos::load(&no_resets, &env, &spec)
+            .unwrap()
+            .reset_actions
+            .is_none()
+    );
+}
