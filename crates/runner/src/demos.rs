@@ -227,14 +227,15 @@ pub fn check_generator(
 /// The executed actions of the demos of `path`, a scripted file that records the intended
 /// ones (`generator.record_intended`): the demonstrator is run again from each episode's seed
 /// with the config's `[demos.generator]` (which `check_generator` has found equal to the
-/// file's), on two threads, and every regenerated episode must pass through the file's states
-/// bit for bit.
+/// file's), on `threads` threads, and every regenerated episode must pass through the file's
+/// states bit for bit.
 fn executed_actions(
     path: &Path,
     settings: &DemoSettings,
     env: &EnvConfig,
     episodes: &[Episode],
     seeds: &[Option<u64>],
+    threads: usize,
 ) -> Result<Vec<Vec<f32>>, RunError> {
     let fail = |message: String| RunError::Config {
         file: path.to_path_buf(),
@@ -263,7 +264,7 @@ fn executed_actions(
         path.display(),
         seeds.len()
     );
-    let regenerated = herd_demos::executed_episodes(&arm, &generator.options(), &seeds, 2)?;
+    let regenerated = herd_demos::executed_episodes(&arm, &generator.options(), &seeds, threads)?;
     for (i, (file, made)) in episodes.iter().zip(&regenerated).enumerate() {
         if file.observations != made.observations {
             return Err(fail(format!(
@@ -279,11 +280,24 @@ fn executed_actions(
 
 impl Demos {
     /// Loads `settings.file`, refusing a file made for another task, action mode, dimensions
-    /// or robot before any training starts.
+    /// or robot before any training starts. What it regenerates (see
+    /// [`Demos::reset_actions`]) runs on one thread; [`Demos::load_on`] takes a count.
     pub fn load(
         settings: &DemoSettings,
         env: &EnvConfig,
         spec: &EnvSpec,
+    ) -> Result<Self, RunError> {
+        Demos::load_on(settings, env, spec, 1)
+    }
+
+    /// [`Demos::load`], regenerating the executed actions of an intended-action file (for
+    /// resets) on `threads` threads (0 = 1), e.g. a run's `[training] threads`; the result does
+    /// not depend on the count.
+    pub fn load_on(
+        settings: &DemoSettings,
+        env: &EnvConfig,
+        spec: &EnvSpec,
+        threads: usize,
     ) -> Result<Self, RunError> {
         let path: &Path = &settings.file;
         // herd-record's errors name the file already.
@@ -352,7 +366,9 @@ impl Demos {
             });
         }
         let reset_actions = if intended && settings.reset_fraction > 0.0 {
-            Some(executed_actions(path, settings, env, &episodes, &seeds)?)
+            Some(executed_actions(
+                path, settings, env, &episodes, &seeds, threads,
+            )?)
         } else {
             None
         };

@@ -132,7 +132,7 @@ impl Trainer {
         let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x6865_7264);
         let demos = match &config.demos {
             Some(settings) => {
-                let demos = Demos::load(settings, &config.env, &spec)?;
+                let demos = Demos::load_on(settings, &config.env, &spec, t.threads)?;
                 agent.configure_demos(
                     settings.behaviour_cloning.map(|bc| bc.at(0, 0.0)),
                     settings.supervised_critic.map(|z| z.library),
