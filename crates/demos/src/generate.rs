@@ -98,19 +98,22 @@ fn run_episode(
         .record_scene
         .then(|| vec![scene_frame(&env.scene())]);
     let mut action = vec![0.0f32; env.spec().action.slice_len()];
-    let mut label = action.clone();
+    let mut intended = action.clone();
     let mut diverged = false;
     loop {
         demonstrator.act(&obs, &mut action);
         let step = env.try_step(&action)?;
-        label.copy_from_slice(&action);
-        if options.record_intended {
-            for (l, i) in label.iter_mut().zip(demonstrator.intended()) {
+        let recorded = if options.record_intended {
+            intended.copy_from_slice(&action);
+            for (l, i) in intended.iter_mut().zip(demonstrator.intended()) {
                 *l = i;
             }
-        }
+            &intended
+        } else {
+            &action
+        };
         episode
-            .push(&obs.desired_goal, &label, &step)
+            .push(&obs.desired_goal, recorded, &step)
             .map_err(|source| DemoError::Episode {
                 episode: index,
                 source,
@@ -166,49 +169,22 @@ pub fn generate_with(
     threads: usize,
     progress: Option<&(dyn Fn(usize) + Sync)>,
 ) -> Result<Generated, DemoError> {
-    options.validate()?;
-    if config.action_mode != ActionMode::Cartesian {
-        return Err(DemoError::ActionMode {
-            found: format!("{:?}", config.action_mode).to_lowercase(),
-        });
-    }
     let threads = threads.max(1);
-    // Builds one environment up front, so a bad config fails here with its own error.
-    drop(ArmEnv::new(config.clone())?);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|source| DemoError::ThreadPool { threads, source })?;
+    let pool = prepare(config, options, threads)?;
     let finished = AtomicUsize::new(0);
     let run_range = |range: std::ops::Range<usize>| -> Result<Vec<Attempt>, DemoError> {
-        pool.install(|| {
-            range
-                .into_par_iter()
-                .map_init(
-                    || None,
-                    |slot: &mut Option<ArmEnv>, index| {
-                        // Each worker builds its environment on its first episode; a failure
-                        // is the simulator's error, and the next episode tries again.
-                        let env = match slot {
-                            Some(env) => env,
-                            None => slot.insert(ArmEnv::new(config.clone())?),
-                        };
-                        let attempt = run_episode(
-                            env,
-                            params,
-                            options,
-                            index,
-                            episode_seed(seed, index as u64),
-                        )?;
-                        let done = finished.fetch_add(1, Ordering::Relaxed) + 1;
-                        if let Some(report) = progress {
-                            report(done);
-                        }
-                        Ok(attempt)
-                    },
-                )
-                .collect()
-        })
+        run_parallel(
+            &pool,
+            (config, params, options),
+            range,
+            |index| episode_seed(seed, index as u64),
+            || {
+                let done = finished.fetch_add(1, Ordering::Relaxed) + 1;
+                if let Some(report) = progress {
+                    report(done);
+                }
+            },
+        )
     };
 
     let mut attempts: Vec<Attempt> = Vec::new();
@@ -297,31 +273,61 @@ pub fn executed_episodes(
         record_scene: false,
         ..options.clone()
     };
+    let pool = prepare(config, &options, threads.max(1))?;
+    let params = ScriptParams::from_config(config);
+    let attempts = run_parallel(
+        &pool,
+        (config, &params, &options),
+        0..seeds.len(),
+        |i| seeds[i],
+        || {},
+    )?;
+    Ok(attempts.into_iter().map(|a| a.episode).collect())
+}
+
+/// Checks `options` and `config` (Cartesian actions; one environment built up front, so a
+/// bad config fails here with its own error) and builds the pool of `threads` threads.
+fn prepare(
+    config: &ArmEnvConfig,
+    options: &DemoOptions,
+    threads: usize,
+) -> Result<rayon::ThreadPool, DemoError> {
     options.validate()?;
     if config.action_mode != ActionMode::Cartesian {
         return Err(DemoError::ActionMode {
             found: format!("{:?}", config.action_mode).to_lowercase(),
         });
     }
-    let params = ScriptParams::from_config(config);
     drop(ArmEnv::new(config.clone())?);
-    let threads = threads.max(1);
-    let pool = rayon::ThreadPoolBuilder::new()
+    rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
-        .map_err(|source| DemoError::ThreadPool { threads, source })?;
+        .map_err(|source| DemoError::ThreadPool { threads, source })
+}
+
+/// Runs episode `index` for every index of `indices` on `pool`, reset with `seed_of(index)`,
+/// in index order, calling `on_done` after each: one environment per worker, built on its
+/// first episode (a failure is the simulator's error, and the next episode tries again).
+fn run_parallel(
+    pool: &rayon::ThreadPool,
+    (config, params, options): (&ArmEnvConfig, &ScriptParams, &DemoOptions),
+    indices: std::ops::Range<usize>,
+    seed_of: impl Fn(usize) -> u64 + Sync,
+    on_done: impl Fn() + Sync,
+) -> Result<Vec<Attempt>, DemoError> {
     pool.install(|| {
-        seeds
-            .par_iter()
-            .enumerate()
+        indices
+            .into_par_iter()
             .map_init(
                 || None,
-                |slot: &mut Option<ArmEnv>, (index, &seed)| {
+                |slot: &mut Option<ArmEnv>, index| {
                     let env = match slot {
                         Some(env) => env,
                         None => slot.insert(ArmEnv::new(config.clone())?),
                     };
-                    Ok(run_episode(env, &params, &options, index, seed)?.episode)
+                    let attempt = run_episode(env, params, options, index, seed_of(index))?;
+                    on_done();
+                    Ok(attempt)
                 },
             )
             .collect()

@@ -241,7 +241,7 @@ fn executed_actions(
         file: path.to_path_buf(),
         message,
     };
-    let (Some(generator), EnvConfig::Arm(_)) = (&settings.generator, env) else {
+    let (Some(generator), EnvConfig::Arm(arm)) = (&settings.generator, env) else {
         return Err(fail(
             "the file records the demonstrator's intended actions (`generator.record_intended` \
              = true), which do not lead to its states, so resets to them (`demos.reset_fraction` \
@@ -249,10 +249,6 @@ fn executed_actions(
              [demos.generator]"
                 .into(),
         ));
-    };
-    let Some(crate::record::DemoSource::Scripted(arm)) = crate::record::DemoSource::for_env(env)
-    else {
-        unreachable!("an arm environment has the scripted demonstrator");
     };
     let seeds: Vec<u64> = seeds
         .iter()
@@ -264,7 +260,7 @@ fn executed_actions(
         path.display(),
         seeds.len()
     );
-    let regenerated = herd_demos::executed_episodes(&arm, &generator.options(), &seeds, threads)?;
+    let regenerated = herd_demos::executed_episodes(arm, &generator.options(), &seeds, threads)?;
     for (i, (file, made)) in episodes.iter().zip(&regenerated).enumerate() {
         if file.observations != made.observations {
             return Err(fail(format!(

@@ -250,14 +250,8 @@ pub fn generate_demos(
                 ("grasp_jitter", options.grasp_jitter),
                 ("poor_fraction", options.poor_fraction),
             ];
-            if options.record_intended {
-                return Err(herd_demos::DemoError::Option {
-                    field: "record_intended",
-                    expected: "false for the driving track's driver (an arm task option)",
-                    found: "true".into(),
-                }
-                .into());
-            }
+            // record_intended needs action_noise, which the driver does not take.
+            options.validate()?;
             if let Some(&(field, value)) = spoiled.iter().find(|(_, v)| *v != 0.0) {
                 return Err(herd_demos::DemoError::Option {
                     field,
